@@ -1,0 +1,13 @@
+//! voxcast: direct volume rendering by ray casting under the emission–absorption model.
+//!
+//! The pipeline reads like the rendering integral: [`volume`] (data) → [`sample`]
+//! (reconstruction) → [`transfer`] (classification) → [`shade`] → [`integrate`] (compositing),
+//! driven per pixel by [`render`] with rays from [`camera`] over the stretches that
+//! [`interval`] hands out. [`scene`] is the one serializable value that describes a rendering.
+
+pub mod error;
+pub mod synthetic;
+pub mod volume;
+
+pub use error::{Error, Result};
+pub use volume::{Grid, ValueRange, Volume, VoxelData, VoxelType, Voxels};

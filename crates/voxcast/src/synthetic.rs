@@ -1,0 +1,99 @@
+//! Synthetic volumes: the Marschner–Lobb test signal and small analytic fields for tests.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::volume::{Grid, Volume, VoxelType};
+
+/// A synthetic volume the engine can generate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Generator {
+    /// Marschner–Lobb [ML94]: f_M = 6, α = 0.25 on [−1, 1]³, values in [0, 1].
+    MarschnerLobb,
+    /// A solid ball: value 1 − r/R over [−1, 1]³, so the isosurface 0.5 is a sphere of radius R/2
+    /// (R = 1: the 0.5 isosurface has radius 0.5); values clamped to [0, 1].
+    Sphere,
+    /// Constant 1 in every grid point: a homogeneous box for analytic opacity tests.
+    Box,
+    /// A linear ramp along x: value = (x + 1) / 2 over [−1, 1], exactly linear in the index.
+    Ramp,
+}
+
+impl Generator {
+    /// Parses a scene's `volume.source` name; `None` for a file path.
+    pub fn from_name(name: &str) -> Option<Generator> {
+        Some(match name {
+            "marschner-lobb" => Generator::MarschnerLobb,
+            "sphere" => Generator::Sphere,
+            "box" => Generator::Box,
+            "ramp" => Generator::Ramp,
+            _ => return None,
+        })
+    }
+
+    /// The continuous field at a point of [−1, 1]³.
+    pub fn eval(self, x: f64, y: f64, z: f64) -> f64 {
+        match self {
+            Generator::MarschnerLobb => marschner_lobb(x, y, z),
+            Generator::Sphere => (1.0 - (x * x + y * y + z * z).sqrt()).clamp(0.0, 1.0),
+            Generator::Box => 1.0,
+            Generator::Ramp => (x + 1.0) / 2.0,
+        }
+    }
+
+    /// Samples the field on `size` grid points spanning [−1, 1]³ (spacing 2/(n − 1)), stored as
+    /// `dtype`: float32 as is, uint8 as round(255 ρ), uint16 as round(65535 ρ) (as the VTK peer
+    /// does, so that both render the same numbers).
+    pub fn generate(self, size: [usize; 3], dtype: VoxelType) -> Result<Volume> {
+        if size.iter().any(|&n| n < 2) {
+            return Err(Error::invalid("volume.size", format!("synthetic volumes need at least 2 points per axis, got {size:?}")));
+        }
+        let spacing = [0, 1, 2].map(|a| 2.0 / (size[a] - 1) as f64);
+        let grid = Grid::new(size, spacing, [-1.0; 3])?;
+        let coord = |a: usize, i: usize| -1.0 + i as f64 * spacing[a];
+        let values = || {
+            (0..size[2]).flat_map(move |k| {
+                (0..size[1]).flat_map(move |j| (0..size[0]).map(move |i| self.eval(coord(0, i), coord(1, j), coord(2, k))))
+            })
+        };
+        match dtype {
+            VoxelType::F32 => Volume::from_vec(grid, values().map(|v| v as f32).collect()),
+            VoxelType::U8 => Volume::from_vec(grid, values().map(|v| (v * 255.0).round_ties_even().clamp(0.0, 255.0) as u8).collect()),
+            VoxelType::U16 => Volume::from_vec(grid, values().map(|v| (v * 65535.0).round_ties_even().clamp(0.0, 65535.0) as u16).collect()),
+            other => Err(Error::invalid("volume.dtype", format!("synthetic volumes are float32, uint8 or uint16, not {other}"))),
+        }
+    }
+}
+
+/// The Marschner–Lobb signal ρ(x, y, z) with f_M = 6, α = 0.25.
+pub fn marschner_lobb(x: f64, y: f64, z: f64) -> f64 {
+    use std::f64::consts::PI;
+    const F_M: f64 = 6.0;
+    const ALPHA: f64 = 0.25;
+    let r = (x * x + y * y).sqrt();
+    let rho_r = (2.0 * PI * F_M * (PI * r / 2.0).cos()).cos();
+    (1.0 - (PI * z / 2.0).sin() + ALPHA * (1.0 + rho_r)) / (2.0 * (1.0 + ALPHA))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn marschner_lobb_has_its_known_values_and_range() {
+        // At the origin: (1 - 0 + 0.25 (1 + cos(12π))) / 2.5 = 1.5 / 2.5.
+        assert!((marschner_lobb(0.0, 0.0, 0.0) - 0.6).abs() < 1e-12);
+        let v = Generator::MarschnerLobb.generate([41, 41, 41], VoxelType::F32).unwrap();
+        let r = v.range();
+        assert!(r.min >= 0.0 && r.max <= 1.0 && r.max - r.min > 0.9, "{r:?}");
+        assert_eq!(v.grid().spacing, [0.05; 3]);
+    }
+
+    #[test]
+    fn integer_types_round_like_the_peer() {
+        let v = Generator::Ramp.generate([3, 2, 2], VoxelType::U8).unwrap();
+        let vals: Vec<f32> = (0..3).map(|i| v.data().get_f32(i)).collect();
+        assert_eq!(vals, vec![0.0, 128.0, 255.0]);
+    }
+}
