@@ -1,0 +1,1 @@
+//! Volume file formats for voxcast.
