@@ -6,6 +6,7 @@
 //! [`interval`] hands out. [`scene`] is the one serializable value that describes a rendering.
 
 pub mod error;
+pub mod sample;
 pub mod synthetic;
 pub mod volume;
 

@@ -1,0 +1,178 @@
+use glam::{Vec3, Vec4};
+
+use super::*;
+
+const DIMS: [usize; 3] = [7, 6, 5];
+
+/// A linear field a·i + b·j + c·k + d on the grid.
+fn linear(dims: [usize; 3]) -> Vec<f32> {
+    let mut v = Vec::new();
+    for k in 0..dims[2] {
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                v.push(0.5 * i as f32 - 1.25 * j as f32 + 2.0 * k as f32 + 3.0);
+            }
+        }
+    }
+    v
+}
+
+fn lin_at(p: Vec3) -> f32 {
+    0.5 * p.x - 1.25 * p.y + 2.0 * p.z + 3.0
+}
+
+/// Deterministic pseudo-random positions inside `lo..hi` per axis.
+fn positions(lo: f32, hi: [f32; 3], n: usize) -> Vec<Vec3> {
+    let mut s = 0x9e3779b97f4a7c15u64;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 40) as f32 / (1u64 << 24) as f32
+    };
+    (0..n).map(|_| Vec3::new(lo + next() * (hi[0] - lo), lo + next() * (hi[1] - lo), lo + next() * (hi[2] - lo))).collect()
+}
+
+fn noise(dims: [usize; 3]) -> Vec<f32> {
+    let n = dims.iter().product::<usize>();
+    (0..n).map(|i| ((i as f32 * 12.9898).sin() * 43758.547).fract()).collect()
+}
+
+#[test]
+fn trilinear_reproduces_a_linear_field_exactly() {
+    let v = linear(DIMS);
+    let f = Trilinear::new(&v, DIMS);
+    for p in positions(0.0, [6.0, 5.0, 4.0], 2000) {
+        assert!((f.value(p) - lin_at(p)).abs() < 1e-4, "at {p}: {} vs {}", f.value(p), lin_at(p));
+    }
+}
+
+#[test]
+fn nearest_returns_the_closest_voxel() {
+    let v = noise(DIMS);
+    let f = Nearest::new(&v, DIMS);
+    assert_eq!(f.value(Vec3::new(2.4, 3.6, 1.49)), v[2 + 7 * (4 + 6 * 1)]);
+    assert_eq!(f.value(Vec3::new(-3.0, 9.0, 0.51)), v[0 + 7 * (5 + 6 * 1)]);
+}
+
+fn check_interpolates_grid_and_linear<F: Field>(f: &F, values: &[f32], linear_field: bool) {
+    for k in 0..DIMS[2] {
+        for j in 0..DIMS[1] {
+            for i in 0..DIMS[0] {
+                let want = values[i + DIMS[0] * (j + DIMS[1] * k)];
+                let got = f.value(Vec3::new(i as f32, j as f32, k as f32));
+                assert!((got - want).abs() < 1e-4, "grid point ({i},{j},{k}): {got} vs {want}");
+            }
+        }
+    }
+    if linear_field {
+        // Mirrored borders bend a linear field in the outermost cell: check the interior.
+        for p in positions(1.0, [5.0, 4.0, 3.0], 2000) {
+            assert!((f.value(p) - lin_at(p)).abs() < 2e-4, "at {p}: {} vs {}", f.value(p), lin_at(p));
+        }
+    }
+}
+
+#[test]
+fn catmull_rom_interpolates_and_reproduces_linear_fields() {
+    let v = noise(DIMS);
+    check_interpolates_grid_and_linear(&Cubic::<f32, CatmullRomKernel>::new(&v, DIMS), &v, false);
+    let l = linear(DIMS);
+    check_interpolates_grid_and_linear(&Cubic::<f32, CatmullRomKernel>::new(&l, DIMS), &l, true);
+}
+
+#[test]
+fn prefiltered_bspline_interpolates_and_reproduces_linear_fields() {
+    let v = noise(DIMS);
+    let c = prefilter_bspline(&v, DIMS);
+    check_interpolates_grid_and_linear(&Cubic::<f32, BSplineKernel>::new(&c, DIMS), &v, false);
+    // The recursive filter carries the mirrored border's kink inwards, decaying like
+    // |√3 − 2|^d (0.27^d): linear fields are reproduced once d voxels from the border.
+    let dims = [24, 24, 24];
+    let l = linear(dims);
+    let c = prefilter_bspline(&l, dims);
+    let f = Cubic::<f32, BSplineKernel>::new(&c, dims);
+    for p in positions(8.0, [15.0; 3], 2000) {
+        assert!((f.value(p) - lin_at(p)).abs() < 5e-4, "at {p}: {} vs {}", f.value(p), lin_at(p));
+    }
+}
+
+#[test]
+fn plain_bspline_smooths_grid_values() {
+    // The approximating B-spline at a grid point is (v[i−1] + 4 v[i] + v[i+1]) / 6 per axis.
+    let dims = [5, 2, 2];
+    let mut v = vec![0f32; 20];
+    for j in 0..2 {
+        for k in 0..2 {
+            v[2 + 5 * (j + 2 * k)] = 6.0;
+        }
+    }
+    let f = Cubic::<f32, BSplineKernel>::new(&v, dims);
+    // y and z: constant along those axes pairs only after mirroring, so check x alone.
+    let got = f.value(Vec3::new(2.0, 0.0, 0.0));
+    // Along y and z the mirror of a 2-point axis gives weights (1/6 + 1/6, 4/6) on equal values.
+    assert!((got - 4.0).abs() < 1e-5, "{got}");
+    assert!((f.value(Vec3::new(1.0, 0.0, 0.0)) - 1.0).abs() < 1e-5);
+}
+
+#[test]
+fn prefilter_agrees_with_a_direct_solve() {
+    // Interpolation condition with mirror borders: s[k] = (c[k−1] + 4 c[k] + c[k+1]) / 6,
+    // c[−1] = c[1], c[n] = c[n − 2]. Solve it densely (Gaussian elimination) and compare.
+    for n in [2usize, 3, 5, 17, 40] {
+        let s: Vec<f64> = (0..n).map(|k| ((k as f64) * 1.7).sin() + 0.1 * k as f64).collect();
+        let mut a = vec![vec![0f64; n + 1]; n];
+        for k in 0..n {
+            let mirror = |m: isize| -> usize {
+                let last = n as isize - 1;
+                let m = if m < 0 { -m } else { m };
+                (if m > last { 2 * last - m } else { m }) as usize
+            };
+            a[k][mirror(k as isize - 1)] += 1.0 / 6.0;
+            a[k][k] += 4.0 / 6.0;
+            a[k][mirror(k as isize + 1)] += 1.0 / 6.0;
+            a[k][n] = s[k];
+        }
+        for col in 0..n {
+            let piv = (col..n).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs())).unwrap();
+            a.swap(col, piv);
+            for r in 0..n {
+                if r != col {
+                    let f = a[r][col] / a[col][col];
+                    for c in col..=n {
+                        a[r][c] -= f * a[col][c];
+                    }
+                }
+            }
+        }
+        let direct: Vec<f64> = (0..n).map(|k| a[k][n] / a[k][k]).collect();
+        let mut c = s.clone();
+        prefilter_line(&mut c);
+        for k in 0..n {
+            assert!((c[k] - direct[k]).abs() < 1e-9, "n={n} k={k}: {} vs {}", c[k], direct[k]);
+        }
+    }
+}
+
+#[test]
+fn central_difference_gradient_of_a_ramp_is_exact() {
+    let v = linear(DIMS);
+    let f = Trilinear::new(&v, DIMS);
+    let spacing = Vec3::new(0.5, 2.0, 1.0);
+    let inv = 0.5 / spacing;
+    for p in positions(1.0, [5.0, 4.0, 3.0], 500) {
+        let g = f.gradient(p, inv);
+        let want = Vec3::new(0.5, -1.25, 2.0) / spacing;
+        assert!((g - want).abs().max_element() < 1e-4, "at {p}: {g} vs {want}");
+    }
+}
+
+#[test]
+fn preclassified_trilinear_interpolates_grid_colours() {
+    let v = linear(DIMS);
+    let f = Trilinear::new(&v, DIMS);
+    let classify = |x: f32| Vec4::new(x, 2.0 * x, 0.0, 1.0);
+    let p = Vec3::new(2.3, 1.7, 3.1);
+    let c = f.classified(p, &classify);
+    assert!((c - classify(lin_at(p))).abs().max_element() < 1e-4);
+}

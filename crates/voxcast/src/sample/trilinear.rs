@@ -1,0 +1,80 @@
+//! Trilinear reconstruction: linear in x, then y, then z (eqs. 7–9).
+
+use glam::{Vec3, Vec4};
+
+use super::{cell, Field};
+use crate::volume::Voxel;
+
+/// Trilinear interpolation of the eight grid points around a position.
+pub struct Trilinear<'a, T: Voxel> {
+    data: &'a [T],
+    dims: [usize; 3],
+    stride_y: usize,
+    stride_z: usize,
+}
+
+impl<'a, T: Voxel> Trilinear<'a, T> {
+    /// A trilinear field over `data` (x fastest). Every axis needs at least two points.
+    pub fn new(data: &'a [T], dims: [usize; 3]) -> Self {
+        assert_eq!(data.len(), dims[0] * dims[1] * dims[2], "voxel count does not match dims");
+        assert!(dims.iter().all(|&n| n >= 2), "trilinear needs two grid points per axis");
+        Trilinear { data, dims, stride_y: dims[0], stride_z: dims[0] * dims[1] }
+    }
+
+    /// Base index of the cell and the fractions within it.
+    #[inline(always)]
+    fn locate(&self, p: Vec3) -> (usize, Vec3) {
+        let (i, fx) = cell(p.x, self.dims[0]);
+        let (j, fy) = cell(p.y, self.dims[1]);
+        let (k, fz) = cell(p.z, self.dims[2]);
+        (i + self.stride_y * j + self.stride_z * k, Vec3::new(fx, fy, fz))
+    }
+
+    /// The eight corner values of the cell at `base`.
+    #[inline(always)]
+    fn corners(&self, base: usize) -> [f32; 8] {
+        let (sy, sz) = (self.stride_y, self.stride_z);
+        debug_assert!(base + 1 + sy + sz < self.data.len());
+        // SAFETY: `cell` keeps i ≤ nx − 2, j ≤ ny − 2, k ≤ nz − 2, so base + 1 + sy + sz is at
+        // most the last index of `data`, whose length `new` checked against dims.
+        unsafe {
+            let d = self.data;
+            let g = |o: usize| d.get_unchecked(base + o).to_f32();
+            [g(0), g(1), g(sy), g(sy + 1), g(sz), g(sz + 1), g(sz + sy), g(sz + sy + 1)]
+        }
+    }
+}
+
+#[inline(always)]
+fn lerp(a: f32, b: f32, t: f32) -> f32 {
+    a + (b - a) * t
+}
+
+impl<T: Voxel> Field for Trilinear<'_, T> {
+    fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    #[inline(always)]
+    fn value(&self, p: Vec3) -> f32 {
+        let (base, f) = self.locate(p);
+        let c = self.corners(base);
+        let x00 = lerp(c[0], c[1], f.x);
+        let x10 = lerp(c[2], c[3], f.x);
+        let x01 = lerp(c[4], c[5], f.x);
+        let x11 = lerp(c[6], c[7], f.x);
+        lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+    }
+
+    #[inline]
+    fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3, classify: &C) -> Vec4 {
+        let (base, f) = self.locate(p);
+        let c = self.corners(base).map(classify);
+        let l = |a: Vec4, b: Vec4, t: f32| a + (b - a) * t;
+        let x00 = l(c[0], c[1], f.x);
+        let x10 = l(c[2], c[3], f.x);
+        let x01 = l(c[4], c[5], f.x);
+        let x11 = l(c[6], c[7], f.x);
+        l(l(x00, x10, f.y), l(x01, x11, f.y), f.z)
+    }
+}
