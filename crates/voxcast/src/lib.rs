@@ -8,6 +8,7 @@
 pub mod error;
 pub mod sample;
 pub mod synthetic;
+pub mod transfer;
 pub mod volume;
 
 pub use error::{Error, Result};
