@@ -5,11 +5,21 @@
 //! driven per pixel by [`render`] with rays from [`camera`] over the stretches that
 //! [`interval`] hands out. [`scene`] is the one serializable value that describes a rendering.
 
+pub mod camera;
 pub mod error;
+pub mod image;
+pub mod integrate;
+pub mod interval;
+pub mod render;
 pub mod sample;
+pub mod scene;
+pub mod shade;
 pub mod synthetic;
 pub mod transfer;
 pub mod volume;
 
 pub use error::{Error, Result};
+pub use image::Image;
+pub use render::{Frame, Renderer};
+pub use scene::Scene;
 pub use volume::{Grid, ValueRange, Volume, VoxelData, VoxelType, Voxels};

@@ -1,0 +1,191 @@
+//! Integration: how the samples along one ray become a pixel (the modes of the paper's §2.1).
+//!
+//! Every integrator samples the ray on one fixed lattice ([`Lattice`]) over the stretches an
+//! [`IntervalIterator`] hands it, so skipping empty space moves no sample. Colours are
+//! opacity-weighted (premultiplied) RGBA throughout.
+
+mod composite;
+mod isosurface;
+mod projection;
+
+use glam::{Vec3, Vec4};
+
+use crate::interval::{IndexRay, Interval, IntervalIterator};
+use crate::sample::Field;
+use crate::scene::{Compositing, Mode, Refinement};
+use crate::shade::Shader;
+use crate::transfer::{Classification, Lut, PreIntegrated};
+
+/// The fixed sample positions of one ray: segments of one step from its entry (t = 0), the
+/// last one shortened to end at the exit; each segment is sampled at `offset` (0.5 = its
+/// midpoint, or a jittered fraction) of its length.
+#[derive(Clone, Copy, Debug)]
+pub struct Lattice {
+    /// World distance between samples.
+    pub step: f32,
+    /// Where in each segment the sample sits, in [0, 1).
+    pub offset: f32,
+    /// Full segments inside the ray's span.
+    pub full: u32,
+    /// Length of the shortened last segment (0 when the span is a whole number of steps).
+    pub last: f32,
+}
+
+impl Lattice {
+    /// The lattice of a ray whose span inside the volume is `[0, length]`.
+    #[inline]
+    pub fn new(length: f32, step: f32, offset: f32) -> Lattice {
+        let n = (length / step).floor();
+        let full = n as u32;
+        let last = (length - n * step).max(0.0);
+        // Drop slivers: a last segment under a thousandth of a step carries nothing visible.
+        let last = if last > step * 1e-3 { last } else { 0.0 };
+        Lattice { step, offset, full, last }
+    }
+
+    /// Number of segments (samples).
+    #[inline]
+    pub fn count(&self) -> u32 {
+        self.full + (self.last > 0.0) as u32
+    }
+
+    /// Distance and length of segment `k`'s sample.
+    #[inline(always)]
+    pub fn sample(&self, k: u32) -> (f32, f32) {
+        if k < self.full {
+            ((k as f32 + self.offset) * self.step, self.step)
+        } else {
+            (self.full as f32 * self.step + self.offset * self.last, self.last)
+        }
+    }
+
+    /// The segments whose samples fall inside `iv`.
+    #[inline]
+    pub fn segments(&self, iv: Interval) -> std::ops::Range<u32> {
+        let count = self.count();
+        if count == 0 {
+            return 0..0;
+        }
+        let first = ((iv.t0 / self.step - self.offset).ceil().max(0.0) as u32).min(count);
+        let mut end = (((iv.t1 / self.step - self.offset).floor() + 1.0).max(0.0) as u32).min(count);
+        // The shortened last segment's sample is not on the step lattice: decide it directly.
+        if end == count && self.last > 0.0 && self.sample(count - 1).0 > iv.t1 {
+            end -= 1;
+        }
+        first..end.max(first)
+    }
+}
+
+/// Everything an integrator needs besides the field and the ray, resolved per frame.
+pub struct Integrator<'a> {
+    /// The mode.
+    pub mode: Mode,
+    /// Compositing order for `Composite`.
+    pub compositing: Compositing,
+    /// Classification for `Composite`.
+    pub classification: Classification,
+    /// Early termination threshold on accumulated opacity (1 = off).
+    pub termination: f32,
+    /// Sample distance, world units.
+    pub step: f32,
+    /// The transfer function for one step (opacity corrected).
+    pub lut: &'a Lut,
+    /// The transfer function uncorrected (MIP, MinIP, average, isosurface colour).
+    pub display_lut: &'a Lut,
+    /// Pre-integrated table, when classification is `Preintegrated`.
+    pub preintegrated: Option<&'a PreIntegrated>,
+    /// Shading, when enabled.
+    pub shader: Option<Shader>,
+    /// Gradient-opacity factors over normalized gradient magnitude, when enabled.
+    pub gradient_opacity: Option<&'a GradientOpacity>,
+    /// 1 / (2 · spacing) per axis: turns index-space central differences into world gradients.
+    pub inv_two_spacing: Vec3,
+    /// Gradients below this length count as vanishing (scaled to the data's values).
+    pub min_gradient: f32,
+    /// Isosurface value, data units.
+    pub iso_value: f32,
+    /// Isosurface refinement.
+    pub refinement: Refinement,
+}
+
+/// Gradient-magnitude opacity modulation [Lev88] as a table over normalized magnitude.
+#[derive(Clone, Debug)]
+pub struct GradientOpacity {
+    table: Vec<f32>,
+    scale: f32,
+    /// Multiplies a world gradient's length into normalized units (value span 1 per voxel).
+    pub normalize: f32,
+}
+
+impl GradientOpacity {
+    /// Tabulates `factor(m)` for m in [0, max_magnitude]; beyond it the last value holds.
+    pub fn new(factor: impl Fn(f64) -> f64, max_magnitude: f64, normalize: f32) -> GradientOpacity {
+        let n = 1024;
+        let max = if max_magnitude > 0.0 { max_magnitude } else { 1.0 };
+        let table = (0..n).map(|i| factor(i as f64 * max / (n - 1) as f64) as f32).collect();
+        GradientOpacity { table, scale: ((n - 1) as f64 / max) as f32, normalize }
+    }
+
+    /// The factor for a world-space gradient length.
+    #[inline]
+    pub fn factor(&self, gradient_length: f32) -> f32 {
+        let x = (gradient_length * self.normalize * self.scale).max(0.0).min((self.table.len() - 1) as f32);
+        let i = (x as usize).min(self.table.len() - 2);
+        let f = x - i as f32;
+        self.table[i] + (self.table[i + 1] - self.table[i]) * f
+    }
+}
+
+/// Per-ray inputs: the ray from its entry point, its length inside the volume, the view
+/// direction (world, unit) and the sample offset.
+#[derive(Clone, Copy, Debug)]
+pub struct RayInput {
+    /// The ray in index space, t = 0 at the volume's entry.
+    pub ray: IndexRay,
+    /// Distance from entry to exit.
+    pub length: f32,
+    /// Unit view direction along the grid axes (for shading).
+    pub view: Vec3,
+    /// Sample offset within each segment, [0, 1).
+    pub offset: f32,
+}
+
+/// Reusable per-thread storage, so no ray allocates.
+#[derive(Default)]
+pub struct Scratch {
+    intervals: Vec<Interval>,
+}
+
+impl Integrator<'_> {
+    /// Integrates one ray; returns opacity-weighted RGBA and adds the samples taken.
+    #[inline]
+    pub fn integrate<F: Field, I: IntervalIterator>(&self, field: &F, intervals: &I, input: &RayInput, scratch: &mut Scratch, samples: &mut u64) -> Vec4 {
+        let lattice = Lattice::new(input.length, self.step, input.offset);
+        let span = Interval { t0: 0.0, t1: input.length };
+        match self.mode {
+            Mode::Composite => self.composite(field, intervals, input, &lattice, span, scratch, samples),
+            Mode::Mip | Mode::Minip | Mode::Average => self.project(field, intervals, input, &lattice, span, samples),
+            Mode::Isosurface => self.isosurface(field, intervals, input, &lattice, span, samples),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lattice_covers_the_span_exactly_once() {
+        let l = Lattice::new(1.05, 0.1, 0.5);
+        assert_eq!(l.full, 10);
+        assert!((l.last - 0.05).abs() < 1e-5);
+        let total: f32 = (0..l.count()).map(|k| l.sample(k).1).sum();
+        assert!((total - 1.05).abs() < 1e-5);
+        assert_eq!(l.segments(Interval { t0: 0.0, t1: 1.05 }), 0..11);
+        // Two stretches that partition the span hand out each sample once.
+        let a = l.segments(Interval { t0: 0.0, t1: 0.42 });
+        let b = l.segments(Interval { t0: 0.42, t1: 1.05 });
+        assert_eq!((a.start, a.end, b.start, b.end), (0, 4, 4, 11));
+        assert_eq!(l.segments(Interval { t0: 1.0, t1: 1.02 }), 10..10);
+    }
+}

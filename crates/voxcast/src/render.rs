@@ -1,0 +1,286 @@
+//! The renderer: resolves a scene against its volume once (tables, prefilter, camera), then
+//! renders frames in tiles over a thread pool. Every pixel is computed independently, so the
+//! image is bit-identical whatever the thread count.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use glam::{DVec3, Vec4};
+use rayon::prelude::*;
+
+use crate::camera::{intersect_box, orbit, Camera};
+use crate::error::{Error, Result};
+use crate::image::Image;
+use crate::integrate::{GradientOpacity, Integrator, RayInput, Scratch};
+use crate::interval::{IndexRay, IntervalIterator, WholeRay};
+use crate::sample::{prefilter_bspline, BSplineKernel, CatmullRomKernel, Cubic, Field, Interpolation, Nearest, Trilinear};
+use crate::scene::{Mode, Scene};
+use crate::shade::{LightKind, Shader, MIN_GRADIENT};
+use crate::transfer::{Classification, Lut, PreIntegrated, TransferFunction};
+use crate::volume::Volume;
+use crate::with_voxels;
+
+/// Tile edge in pixels: small enough to balance two cores, large enough for cache reuse.
+const TILE: u32 = 16;
+
+/// Evaluates `$body` with `$field` bound to the renderer's reconstruction filter over its
+/// voxel type: one monomorphized copy of the integrators per (filter, type).
+macro_rules! with_field {
+    ($r:expr, |$field:ident| $body:expr) => {{
+        let dims = $r.volume.grid().dims;
+        match $r.scene.render.interpolation {
+            Interpolation::Nearest => with_voxels!($r.volume.data(), |v| {
+                let $field = &Nearest::new(v, dims);
+                $body
+            }),
+            Interpolation::Trilinear => with_voxels!($r.volume.data(), |v| {
+                let $field = &Trilinear::new(v, dims);
+                $body
+            }),
+            Interpolation::CatmullRom => with_voxels!($r.volume.data(), |v| {
+                let $field = &Cubic::<_, CatmullRomKernel>::new(v, dims);
+                $body
+            }),
+            Interpolation::Bspline => with_voxels!($r.volume.data(), |v| {
+                let $field = &Cubic::<_, BSplineKernel>::new(v, dims);
+                $body
+            }),
+            Interpolation::Tricubic => {
+                let c = $r.coefficients.as_deref().expect("coefficients are built for tricubic");
+                let $field = &Cubic::<f32, BSplineKernel>::new(c, dims);
+                $body
+            }
+        }
+    }};
+}
+
+/// One rendered frame and what it cost.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// The image.
+    pub image: Image,
+    /// Samples taken (reconstructions along rays, not counting gradients).
+    pub samples: u64,
+}
+
+/// Progress callback: (tiles done, tiles in all); called from worker threads.
+pub type Progress<'a> = &'a (dyn Fn(usize, usize) + Sync);
+
+/// A scene resolved against its volume, ready to render frames.
+pub struct Renderer {
+    volume: Arc<Volume>,
+    /// B-spline coefficients, only for `tricubic` (one f32 per voxel).
+    coefficients: Option<Vec<f32>>,
+    scene: Scene,
+    tf: TransferFunction,
+    lut: Lut,
+    display_lut: Lut,
+    preintegrated: Option<PreIntegrated>,
+    gradient_opacity: Option<GradientOpacity>,
+    camera: Camera,
+    pool: rayon::ThreadPool,
+}
+
+impl Renderer {
+    /// Resolves `scene` against `volume` on a pool of `threads` (0 = one per core).
+    pub fn new(scene: &Scene, volume: Arc<Volume>, threads: usize) -> Result<Renderer> {
+        scene.validate()?;
+        let grid = volume.grid();
+        if grid.dims.iter().any(|&n| n < 2) {
+            return Err(Error::invalid("volume", format!("{:?} is flat: rendering needs at least two grid points per axis", grid.dims)));
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| Error::Unsupported(format!("cannot start {threads} render threads: {e}")))?;
+        let coefficients = (scene.render.interpolation == Interpolation::Tricubic)
+            .then(|| pool.install(|| with_voxels!(volume.data(), |v| prefilter_bspline(v, grid.dims))));
+        let tf = scene.transfer_function.resolve()?;
+        let (lut, display_lut, preintegrated, gradient_opacity) = tables(scene, &volume, &tf);
+        let camera = place_camera(scene, &volume)?;
+        Ok(Renderer { volume, coefficients, scene: scene.clone(), tf, lut, display_lut, preintegrated, gradient_opacity, camera, pool })
+    }
+
+    /// The scene being rendered.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The volume being rendered.
+    pub fn volume(&self) -> &Arc<Volume> {
+        &self.volume
+    }
+
+    /// The resolved transfer function.
+    pub fn transfer_function(&self) -> &TransferFunction {
+        &self.tf
+    }
+
+    /// The placed camera.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// Bytes held beyond the volume itself (prefilter coefficients, tables).
+    pub fn extra_bytes(&self) -> usize {
+        self.coefficients.as_ref().map_or(0, |c| c.len() * 4) + (self.lut.len() + self.display_lut.len()) * 16 + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
+    }
+
+    /// Renders one frame.
+    pub fn render(&self, progress: Option<Progress>) -> Frame {
+        with_field!(self, |field| self.render_with(field, &WholeRay, progress))
+    }
+
+    /// The per-pixel ray input: entry, length, view and sample offset; `None` when the ray
+    /// misses the volume.
+    pub fn ray_input(&self, x: u32, y: u32) -> Option<RayInput> {
+        let ray = self.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
+        let grid = self.volume.grid();
+        let (lo, hi) = grid.bounds();
+        let (t0, t1) = intersect_box(&ray, lo, hi)?;
+        let spacing = DVec3::from(grid.spacing);
+        let entry = ray.origin + ray.direction * t0;
+        let origin = ((entry - lo) / spacing).as_vec3();
+        let direction = (ray.direction / spacing).as_vec3();
+        let r = &self.scene.render;
+        let offset = if r.jitter { jitter(r.seed, x, y) } else { 0.5 };
+        Some(RayInput { ray: IndexRay { origin, direction }, length: (t1 - t0) as f32, view: ray.direction.as_vec3(), offset })
+    }
+
+    /// The distance along pixel (x, y)'s ray, from the eye, of the first crossing of the iso
+    /// value (isosurface scenes), or `None`.
+    pub fn first_hit(&self, x: u32, y: u32) -> Option<f64> {
+        let input = self.ray_input(x, y)?;
+        let ray = self.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
+        let (lo, hi) = self.volume.grid().bounds();
+        let (t0, _) = intersect_box(&ray, lo, hi)?;
+        let hit = with_field!(self, |field| self.integrator().first_hit(field, &WholeRay, &input))?;
+        Some(t0 + hit as f64)
+    }
+
+    fn integrator(&self) -> Integrator<'_> {
+        let r = &self.scene.render;
+        let grid = self.volume.grid();
+        let h = grid.voxel_length();
+        let range = self.volume.range();
+        let shader = r.shading.enabled.then(|| Shader {
+            ambient: r.shading.ambient as f32,
+            diffuse: r.shading.diffuse as f32,
+            specular: r.shading.specular as f32,
+            shininess: r.shading.shininess as f32,
+            light: match r.shading.light {
+                LightKind::Headlight => None,
+                LightKind::Directional => r.shading.light_direction.map(|d| DVec3::from(d).normalize().as_vec3()),
+            },
+        });
+        Integrator {
+            mode: r.mode,
+            compositing: r.compositing,
+            classification: r.classification,
+            termination: r.early_termination as f32,
+            step: (r.step * h) as f32,
+            lut: &self.lut,
+            display_lut: &self.display_lut,
+            preintegrated: self.preintegrated.as_ref(),
+            shader,
+            gradient_opacity: self.gradient_opacity.as_ref(),
+            inv_two_spacing: (0.5 / DVec3::from(grid.spacing)).as_vec3(),
+            min_gradient: MIN_GRADIENT * (range.span() / h) as f32,
+            iso_value: r.iso_value.map_or(0.0, |v| self.tf.to_data(v, range) as f32),
+            refinement: r.refinement,
+        }
+    }
+
+    fn render_with<F: Field, I: IntervalIterator>(&self, field: &F, intervals: &I, progress: Option<Progress>) -> Frame {
+        let (w, h) = (self.camera.width, self.camera.height);
+        let tiles_x = w.div_ceil(TILE);
+        let tiles = (tiles_x * h.div_ceil(TILE)) as usize;
+        let integrator = self.integrator();
+        let done = AtomicUsize::new(0);
+        let rendered: Vec<(Vec<Vec4>, u64)> = self.pool.install(|| {
+            (0..tiles)
+                .into_par_iter()
+                .map_init(Scratch::default, |scratch, tile| {
+                    let (tx, ty) = (tile as u32 % tiles_x, tile as u32 / tiles_x);
+                    let (x0, y0) = (tx * TILE, ty * TILE);
+                    let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+                    let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
+                    let mut samples = 0u64;
+                    for y in y0..y1 {
+                        for x in x0..x1 {
+                            let c = match self.ray_input(x, y) {
+                                Some(input) => integrator.integrate(field, intervals, &input, scratch, &mut samples),
+                                None => Vec4::ZERO,
+                            };
+                            pixels.push(c);
+                        }
+                    }
+                    if let Some(p) = progress {
+                        p(done.fetch_add(1, Ordering::Relaxed) + 1, tiles);
+                    }
+                    (pixels, samples)
+                })
+                .collect()
+        });
+        let mut image = Image::new(w, h);
+        let mut samples = 0;
+        for (tile, (pixels, n)) in rendered.into_iter().enumerate() {
+            samples += n;
+            let (tx, ty) = (tile as u32 % tiles_x, tile as u32 / tiles_x);
+            let (x0, y0) = (tx * TILE, ty * TILE);
+            let tw = (x0 + TILE).min(w) - x0;
+            for (r, row) in pixels.chunks(tw as usize).enumerate() {
+                let start = ((y0 + r as u32) * w + x0) as usize;
+                image.pixels[start..start + tw as usize].copy_from_slice(row);
+            }
+        }
+        Frame { image, samples }
+    }
+}
+
+/// The classification tables for a scene: one-step LUT, display LUT, pre-integration,
+/// gradient opacity.
+fn tables(scene: &Scene, volume: &Volume, tf: &TransferFunction) -> (Lut, Lut, Option<PreIntegrated>, Option<GradientOpacity>) {
+    let r = &scene.render;
+    let range = volume.range();
+    let ty = volume.data().voxel_type();
+    // Opacity holds per unit_distance voxels; a step of `step` voxels takes α' = 1 − (1 − α)^ratio.
+    let ratio = (r.step / tf.unit_distance) as f32;
+    let lut = Lut::new(tf, range, ty, ratio);
+    let display_lut = Lut::new(tf, range, ty, 1.0);
+    let preintegrated = (r.mode == Mode::Composite && r.classification == Classification::Preintegrated).then(|| PreIntegrated::new(tf, range, ratio));
+    let gradient_opacity = tf.gradient_opacity.as_ref().map(|points| {
+        let max = points.last().map_or(1.0, |p| p.0);
+        let h = volume.grid().voxel_length();
+        GradientOpacity::new(|m| tf.gradient_factor(m), max, (h / range.span()) as f32)
+    });
+    (lut, display_lut, preintegrated, gradient_opacity)
+}
+
+/// Places the scene's camera around the volume (orbit form) or at its explicit eye.
+fn place_camera(scene: &Scene, volume: &Volume) -> Result<Camera> {
+    let c = &scene.camera;
+    let (lo, hi) = volume.grid().bounds();
+    let centre = (lo + hi) * 0.5;
+    let diagonal = (hi - lo).length();
+    let up = DVec3::from(c.up);
+    let target = c.target.map_or(centre, DVec3::from);
+    let eye = match c.eye {
+        Some(e) => DVec3::from(e),
+        None => {
+            let d = orbit(DVec3::from(c.direction).normalize(), up, c.azimuth, c.elevation);
+            target + d * c.distance_factor * diagonal
+        }
+    };
+    let im = &scene.image;
+    Camera::look_at(eye, target, up, c.projection, c.fov_y_deg, im.width, im.height)
+}
+
+/// A per-pixel sample offset in [0, 1), fixed by (seed, x, y): splitmix64 of the three.
+fn jitter(seed: u64, x: u32, y: u32) -> f32 {
+    let mut z = seed ^ ((x as u64) << 32 | y as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    (z >> 40) as f32 / (1u64 << 24) as f32
+}

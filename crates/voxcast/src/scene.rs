@@ -1,0 +1,489 @@
+//! The scene: one serializable value describing a rendering completely — volume, transfer
+//! function, camera, light, image and render settings. The CLI, the Python package, the
+//! viewer and the benchmarks all read and write this one value (schema:
+//! `bench/scenes/SCHEMA.md`; voxcast's own keys are documented in `docs/scene.md`).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::camera::Projection;
+use crate::error::{Error, Result};
+use crate::sample::Interpolation;
+use crate::shade::LightKind;
+use crate::synthetic::Generator;
+use crate::transfer::{preset, Classification, TfSpace, TransferFunction, PRESETS};
+use crate::volume::{Volume, VoxelType};
+
+/// A complete scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Where the voxels come from.
+    pub volume: VolumeSpec,
+    /// Classification.
+    pub transfer_function: TransferFunctionSpec,
+    /// The view.
+    #[serde(default)]
+    pub camera: CameraSpec,
+    /// The output image.
+    #[serde(default)]
+    pub image: ImageSpec,
+    /// How rays are integrated.
+    #[serde(default)]
+    pub render: RenderSpec,
+    /// The directory relative file paths resolve against (the scene file's own).
+    #[serde(skip)]
+    pub base_dir: Option<PathBuf>,
+}
+
+/// The scene's `volume`: a synthetic generator or a file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VolumeSpec {
+    /// A generator name (`marschner-lobb`, `sphere`, `box`, `ramp`) or a file path (relative
+    /// to the scene file, or inside the fetched data set when `fetch` is given).
+    pub source: String,
+    /// Synthetic only: grid points per axis (x, y, z).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<[usize; 3]>,
+    /// Synthetic only: float32 | uint8 | uint16.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dtype: Option<String>,
+    /// A named real data set; `source` is then a file inside `$VOXCAST_DATA/<fetch>/`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fetch: Option<String>,
+    /// Overrides the spacing read from the file (or the generator's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spacing: Option<[f64; 3]>,
+}
+
+/// The scene's `transfer_function`: a preset, explicit points, or a preset with overrides.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransferFunctionSpec {
+    /// A named preset (see [`PRESETS`]); explicit keys below replace its parts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    /// `normalized` (positions in [0, 1] over min..max) or `data` (data units).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub space: Option<TfSpace>,
+    /// (position, opacity) points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub opacity: Option<Vec<(f64, f64)>>,
+    /// (position, [r, g, b]) points, linear RGB in 0..1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color: Option<Vec<(f64, [f64; 3])>>,
+    /// The segment length (voxels) the opacities hold for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit_distance: Option<f64>,
+    /// [Lev88] gradient-magnitude opacity modulation: (magnitude, factor) points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gradient_opacity: Option<Vec<(f64, f64)>>,
+}
+
+impl TransferFunctionSpec {
+    /// The transfer function this spec describes, validated.
+    pub fn resolve(&self) -> Result<TransferFunction> {
+        let mut tf = match &self.preset {
+            Some(name) => preset(name).ok_or_else(|| {
+                let names: Vec<&str> = PRESETS.iter().map(|p| p.0).collect();
+                Error::invalid("transfer_function.preset", format!("unknown preset '{name}' (known: {})", names.join(", ")))
+            })?,
+            None => {
+                let missing = |k: &str| Error::invalid(format!("transfer_function.{k}"), "is missing (give points or a preset)");
+                TransferFunction {
+                    space: TfSpace::Normalized,
+                    opacity: self.opacity.clone().ok_or_else(|| missing("opacity"))?,
+                    color: self.color.clone().ok_or_else(|| missing("color"))?,
+                    unit_distance: 1.0,
+                    gradient_opacity: None,
+                }
+            }
+        };
+        if let Some(s) = self.space {
+            tf.space = s;
+        }
+        if let Some(o) = &self.opacity {
+            tf.opacity = o.clone();
+        }
+        if let Some(c) = &self.color {
+            tf.color = c.clone();
+        }
+        if let Some(u) = self.unit_distance {
+            tf.unit_distance = u;
+        }
+        if self.gradient_opacity.is_some() {
+            tf.gradient_opacity = self.gradient_opacity.clone();
+        }
+        tf.validate()?;
+        Ok(tf)
+    }
+}
+
+/// The scene's `camera`, in the orbit form (direction, distance) or explicit eye/target.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSpec {
+    /// perspective | orthographic.
+    pub projection: Projection,
+    /// Vertical field of view in degrees (orthographic: sets the window, see [`Projection`]).
+    pub fov_y_deg: f64,
+    /// From the volume's centre towards the eye, along the grid axes.
+    pub direction: [f64; 3],
+    /// Eye distance = factor × the diagonal of the volume's bounds.
+    pub distance_factor: f64,
+    /// The image's up direction, along the grid axes.
+    pub up: [f64; 3],
+    /// Explicit eye position in world units (replaces direction and distance_factor).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub eye: Option<[f64; 3]>,
+    /// Explicit target (default: the volume's centre).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<[f64; 3]>,
+    /// Orbit: degrees about `up`, applied to `direction`.
+    pub azimuth: f64,
+    /// Orbit: degrees towards `up`, applied after the azimuth.
+    pub elevation: f64,
+}
+
+impl Default for CameraSpec {
+    fn default() -> Self {
+        CameraSpec {
+            projection: Projection::Perspective,
+            fov_y_deg: 30.0,
+            direction: [1.0, -0.75, 0.55],
+            distance_factor: 2.0,
+            up: [0.0, 0.0, 1.0],
+            eye: None,
+            target: None,
+            azimuth: 0.0,
+            elevation: 0.0,
+        }
+    }
+}
+
+/// The scene's `image`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImageSpec {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Background colour (linear RGB 0..1), composited only when `composite_background`.
+    pub background: [f64; 3],
+    /// Composite over the background and write opaque RGB (else straight-alpha RGBA).
+    pub composite_background: bool,
+}
+
+impl Default for ImageSpec {
+    fn default() -> Self {
+        ImageSpec { width: 512, height: 512, background: [0.0; 3], composite_background: false }
+    }
+}
+
+/// How samples along a ray become a pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// Emission–absorption compositing (eqs. 3–5).
+    #[default]
+    Composite,
+    /// Maximum intensity projection.
+    Mip,
+    /// Minimum intensity projection.
+    Minip,
+    /// Mean value along the ray (X-ray-like).
+    Average,
+    /// Crossings of `iso_value`, refined and shaded.
+    Isosurface,
+}
+
+/// The compositing order of `composite` mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Compositing {
+    /// Eq. 4; allows early ray termination.
+    #[default]
+    FrontToBack,
+    /// Eq. 5; never terminates early.
+    BackToFront,
+}
+
+/// How an isosurface crossing is refined between two samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Refinement {
+    /// Interval halving (robust; 12 steps).
+    Bisection,
+    /// Regula falsi on the bracketing interval (fast convergence on smooth fields).
+    #[default]
+    Secant,
+}
+
+/// The scene's `render.shading`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShadingSpec {
+    /// Shade samples with Blinn-Phong.
+    pub enabled: bool,
+    /// Ambient coefficient.
+    pub ambient: f64,
+    /// Diffuse coefficient.
+    pub diffuse: f64,
+    /// Specular coefficient.
+    pub specular: f64,
+    /// Specular exponent.
+    pub shininess: f64,
+    /// headlight | directional.
+    pub light: LightKind,
+    /// Directional light: from the volume towards the light, along the grid axes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub light_direction: Option<[f64; 3]>,
+}
+
+impl Default for ShadingSpec {
+    fn default() -> Self {
+        ShadingSpec { enabled: false, ambient: 0.2, diffuse: 0.7, specular: 0.3, shininess: 10.0, light: LightKind::Headlight, light_direction: None }
+    }
+}
+
+/// The scene's `render`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSpec {
+    /// composite | mip | minip | average | isosurface.
+    pub mode: Mode,
+    /// Sample distance along the ray, in voxels (the smallest spacing).
+    pub step: f64,
+    /// Reconstruction filter.
+    pub interpolation: Interpolation,
+    /// Isosurface value, in the transfer function's space.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub iso_value: Option<f64>,
+    /// Shading.
+    pub shading: ShadingSpec,
+    /// post | pre | preintegrated.
+    pub classification: Classification,
+    /// front-to-back | back-to-front.
+    pub compositing: Compositing,
+    /// Early ray termination once accumulated opacity reaches this (1 = off).
+    pub early_termination: f64,
+    /// Jitter each ray's first sample (per pixel, deterministic for a seed).
+    pub jitter: bool,
+    /// The jitter seed.
+    pub seed: u64,
+    /// Isosurface refinement between samples.
+    pub refinement: Refinement,
+}
+
+impl Default for RenderSpec {
+    fn default() -> Self {
+        RenderSpec {
+            mode: Mode::Composite,
+            step: 0.5,
+            interpolation: Interpolation::Trilinear,
+            iso_value: None,
+            shading: ShadingSpec::default(),
+            classification: Classification::Post,
+            compositing: Compositing::FrontToBack,
+            early_termination: 0.99,
+            jitter: false,
+            seed: 0,
+            refinement: Refinement::Secant,
+        }
+    }
+}
+
+impl Scene {
+    /// Parses a scene from JSON; errors give the key path (`render.mode: unknown variant …`).
+    pub fn from_json(text: &str, origin: &Path) -> Result<Scene> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let mut scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let message = if path == "." { inner.to_string() } else { format!("{path}: {inner}") };
+            Error::Scene { path: origin.to_path_buf(), message }
+        })?;
+        scene.base_dir = origin.parent().map(Path::to_path_buf);
+        scene.validate().map_err(|e| Error::Scene { path: origin.to_path_buf(), message: e.to_string() })?;
+        Ok(scene)
+    }
+
+    /// Reads and parses a scene file.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Scene::from_json(&text, path)
+    }
+
+    /// The scene as pretty JSON (the same schema it was read from).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a scene always serializes")
+    }
+
+    /// The built-in demo: Marschner–Lobb 128³ with its transfer function, shaded.
+    pub fn demo() -> Scene {
+        let mut s = Scene {
+            volume: VolumeSpec { source: "marschner-lobb".into(), size: Some([128; 3]), dtype: Some("float32".into()), fetch: None, spacing: None },
+            transfer_function: TransferFunctionSpec { preset: Some("marschner-lobb".into()), ..Default::default() },
+            camera: CameraSpec::default(),
+            image: ImageSpec { background: [0.02, 0.02, 0.05], composite_background: true, ..Default::default() },
+            render: RenderSpec::default(),
+            base_dir: None,
+        };
+        s.render.shading.enabled = true;
+        s
+    }
+
+    /// Checks every value the schema cannot: ranges, required combinations, names.
+    pub fn validate(&self) -> Result<()> {
+        let r = &self.render;
+        if !(r.step.is_finite() && r.step > 0.0) {
+            return Err(Error::invalid("render.step", format!("must be positive, got {}", r.step)));
+        }
+        if r.step < 1e-3 {
+            return Err(Error::invalid("render.step", format!("{} voxels is below the smallest supported step (0.001)", r.step)));
+        }
+        if !(r.early_termination > 0.0 && r.early_termination <= 1.0) {
+            return Err(Error::invalid("render.early_termination", format!("must be in (0, 1] (1 = off), got {}", r.early_termination)));
+        }
+        if r.mode == Mode::Isosurface {
+            match r.iso_value {
+                None => return Err(Error::invalid("render.iso_value", "is required in isosurface mode")),
+                Some(v) if !v.is_finite() => return Err(Error::invalid("render.iso_value", "must be finite")),
+                _ => {}
+            }
+        }
+        if r.classification == Classification::Pre && r.interpolation == Interpolation::Tricubic {
+            return Err(Error::invalid(
+                "render.classification",
+                "pre-classification interpolates classified colours; the prefiltered B-spline ('tricubic') would need a prefiltered colour volume — use catmull-rom or bspline",
+            ));
+        }
+        let s = &r.shading;
+        for (k, v) in [("ambient", s.ambient), ("diffuse", s.diffuse), ("specular", s.specular), ("shininess", s.shininess)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid(format!("render.shading.{k}"), format!("must be finite and ≥ 0, got {v}")));
+            }
+        }
+        if s.light == LightKind::Directional {
+            match s.light_direction {
+                Some(d) if d.iter().all(|x| x.is_finite()) && d.iter().any(|&x| x != 0.0) => {}
+                _ => return Err(Error::invalid("render.shading.light_direction", "a directional light needs a finite, non-zero direction")),
+            }
+        }
+        let im = &self.image;
+        if im.width == 0 || im.height == 0 {
+            return Err(Error::invalid("image", format!("width and height must be positive, got {}×{}", im.width, im.height)));
+        }
+        if (im.width as u64) * (im.height as u64) > 1 << 28 {
+            return Err(Error::invalid("image", format!("{}×{} is more pixels than voxcast renders at once (2^28)", im.width, im.height)));
+        }
+        if im.background.iter().any(|c| !(0.0..=1.0).contains(c)) {
+            return Err(Error::invalid("image.background", format!("components must be in [0, 1], got {:?}", im.background)));
+        }
+        let c = &self.camera;
+        if !(c.distance_factor.is_finite() && c.distance_factor > 0.0) {
+            return Err(Error::invalid("camera.distance_factor", format!("must be positive, got {}", c.distance_factor)));
+        }
+        if !(c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0) {
+            return Err(Error::invalid("camera.fov_y_deg", format!("must be in (0, 180), got {}", c.fov_y_deg)));
+        }
+        if c.direction.iter().all(|&x| x == 0.0) || c.direction.iter().any(|x| !x.is_finite()) {
+            return Err(Error::invalid("camera.direction", "must be finite and non-zero"));
+        }
+        if !(c.azimuth.is_finite() && c.elevation.is_finite()) {
+            return Err(Error::invalid("camera", "azimuth and elevation must be finite"));
+        }
+        self.transfer_function.resolve()?;
+        let v = &self.volume;
+        if v.source.is_empty() {
+            return Err(Error::invalid("volume.source", "is empty: name a generator or a file"));
+        }
+        if let Some(sp) = v.spacing {
+            if sp.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+                return Err(Error::invalid("volume.spacing", format!("must be positive, got {sp:?}")));
+            }
+        }
+        if v.fetch.is_none() && Generator::from_name(&v.source).is_some() {
+            if let Some(size) = v.size {
+                if size.iter().any(|&n| n < 2) {
+                    return Err(Error::invalid("volume.size", format!("needs at least 2 points per axis, got {size:?}")));
+                }
+            }
+            if let Some(d) = &v.dtype {
+                match VoxelType::from_numpy_name(d) {
+                    Some(VoxelType::F32 | VoxelType::U8 | VoxelType::U16) => {}
+                    _ => return Err(Error::invalid("volume.dtype", format!("synthetic volumes are float32, uint8 or uint16, not '{d}'"))),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Where the volume's file is: inside the data directory for `fetch`, else relative to
+    /// the scene file. `None` for a synthetic source.
+    pub fn volume_path(&self) -> Option<PathBuf> {
+        let v = &self.volume;
+        if let Some(name) = &v.fetch {
+            return Some(data_dir().join(name).join(&v.source));
+        }
+        if Generator::from_name(&v.source).is_some() {
+            return None;
+        }
+        let p = PathBuf::from(&v.source);
+        Some(match (&self.base_dir, p.is_absolute()) {
+            (Some(dir), false) => dir.join(p),
+            _ => p,
+        })
+    }
+
+    /// Builds or reads the volume: generators here, files through `read_file` (the file
+    /// formats live in the `voxcast-io` crate). Applies the `spacing` override.
+    pub fn load_volume(&self, read_file: &dyn Fn(&Path) -> Result<Volume>) -> Result<Volume> {
+        let v = &self.volume;
+        let volume = match self.volume_path() {
+            None => {
+                let generator = Generator::from_name(&v.source).expect("volume_path is None only for generators");
+                let dtype = match &v.dtype {
+                    None => VoxelType::F32,
+                    Some(d) => VoxelType::from_numpy_name(d).ok_or_else(|| Error::invalid("volume.dtype", format!("unknown type '{d}'")))?,
+                };
+                generator.generate(v.size.unwrap_or([41, 41, 41]), dtype)?
+            }
+            Some(path) => {
+                if !path.exists() {
+                    let hint = match &v.fetch {
+                        Some(name) => format!(" (data set '{name}': run `scripts/fetch-data {name}`, or set VOXCAST_DATA)"),
+                        None => String::new(),
+                    };
+                    return Err(Error::file(&path, format!("volume.source: the file does not exist{hint}")));
+                }
+                read_file(&path)?
+            }
+        };
+        match v.spacing {
+            None => Ok(volume),
+            Some(spacing) => {
+                let mut grid = *volume.grid();
+                grid.spacing = spacing;
+                volume.with_geometry(grid)
+            }
+        }
+    }
+}
+
+/// The data directory: `$VOXCAST_DATA`, else `$XDG_CACHE_HOME/voxcast/data`, else
+/// `~/.cache/voxcast/data`.
+pub fn data_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("VOXCAST_DATA") {
+        return PathBuf::from(d);
+    }
+    let cache = std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
+        .unwrap_or_else(|| PathBuf::from(".cache"));
+    cache.join("voxcast").join("data")
+}
+

@@ -1,0 +1,96 @@
+//! Shading (paper §2.4): Blinn-Phong with the gradient as normal, one white light.
+
+use glam::{Vec3, Vec4};
+use serde::{Deserialize, Serialize};
+
+/// Which light shades the volume.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LightKind {
+    /// A directional light at the eye, shining along the view direction.
+    #[default]
+    Headlight,
+    /// A directional light fixed in the volume's frame (`light_direction` points to it).
+    Directional,
+}
+
+/// Phong coefficients and the light, resolved for rendering.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shader {
+    /// Ambient coefficient.
+    pub ambient: f32,
+    /// Diffuse coefficient.
+    pub diffuse: f32,
+    /// Specular coefficient.
+    pub specular: f32,
+    /// Specular exponent.
+    pub shininess: f32,
+    /// Unit vector towards the light along the grid axes, or `None` for a headlight (the light is
+    /// then the direction back towards the eye, per ray).
+    pub light: Option<Vec3>,
+}
+
+/// Gradients shorter than this (per world unit, relative to the data's value span) are
+/// treated as vanishing: no normal, no shading.
+pub const MIN_GRADIENT: f32 = 1e-6;
+
+impl Shader {
+    /// Shades an opacity-weighted colour `c` = (Rα, Gα, Bα, α) at a sample with gradient
+    /// `gradient` (∇f, not normalised), seen along unit `view` (from the eye into the volume).
+    /// Two-sided: the normal −∇f is flipped to face the viewer, as VTK's default lighting.
+    /// Where the gradient vanishes the colour is returned unshaded.
+    #[inline]
+    pub fn shade(&self, c: Vec4, gradient: Vec3, view: Vec3, min_gradient: f32) -> Vec4 {
+        let len = gradient.length();
+        if !(len > min_gradient) {
+            return c;
+        }
+        let mut n = -gradient / len;
+        let to_eye = -view;
+        if n.dot(to_eye) < 0.0 {
+            n = -n;
+        }
+        let l = self.light.unwrap_or(to_eye);
+        let n_dot_l = n.dot(l).max(0.0);
+        let h = (l + to_eye).normalize_or_zero();
+        let n_dot_h = n.dot(h).max(0.0);
+        let spec = if self.specular > 0.0 && n_dot_l > 0.0 { self.specular * n_dot_h.powf(self.shininess) } else { 0.0 };
+        let k = self.ambient + self.diffuse * n_dot_l;
+        let a = c.w;
+        // Straight colour c/α shaded is c·k + spec, clamped to 1; in weighted form ×α.
+        let rgb = (c.truncate() * k + Vec3::splat(spec * a)).min(Vec3::splat(a));
+        rgb.extend(a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PHONG: Shader = Shader { ambient: 0.2, diffuse: 0.7, specular: 0.3, shininess: 10.0, light: None };
+
+    #[test]
+    fn headlight_facing_surface_gets_full_light() {
+        // Surface facing the eye: value increases away from the eye (∇f along the view).
+        let c = Vec4::new(0.5, 0.25, 0.0, 0.5);
+        let s = PHONG.shade(c, Vec3::new(0.0, 0.0, 2.0), Vec3::Z, MIN_GRADIENT);
+        // k = 0.2 + 0.7 = 0.9, spec = 0.3 (n·h = 1): rgb = c·0.9 + 0.3·0.5, clamped to α.
+        assert!((s - Vec4::new(0.5, 0.375, 0.15, 0.5)).abs().max_element() < 1e-6, "{s}");
+        // Two-sided: the opposite gradient lights the same.
+        assert_eq!(PHONG.shade(c, Vec3::new(0.0, 0.0, -2.0), Vec3::Z, MIN_GRADIENT), s);
+    }
+
+    #[test]
+    fn vanishing_gradient_leaves_colour_unshaded() {
+        let c = Vec4::new(0.1, 0.2, 0.3, 0.4);
+        assert_eq!(PHONG.shade(c, Vec3::ZERO, Vec3::Z, MIN_GRADIENT), c);
+        assert_eq!(PHONG.shade(c, Vec3::splat(f32::NAN), Vec3::Z, MIN_GRADIENT), c);
+    }
+
+    #[test]
+    fn grazing_light_gives_ambient_only() {
+        let c = Vec4::new(0.4, 0.4, 0.4, 0.4);
+        let s = PHONG.shade(c, Vec3::X, Vec3::Z, MIN_GRADIENT);
+        assert!((s.x - 0.4 * 0.2).abs() < 1e-6);
+    }
+}
