@@ -125,7 +125,6 @@ macro_rules! each_buf {
         }
     };
 }
-pub(crate) use each_buf;
 
 /// A zero-filled vector that reports allocation failure instead of aborting. `alloc_zeroed`
 /// hands out lazily-zeroed pages for large sizes, so an over-claimed size costs nothing until
@@ -151,7 +150,17 @@ fn try_zeroed<T: bytemuck::Zeroable>(n: usize) -> Option<Vec<T>> {
 impl Buf {
     /// A zeroed buffer of `n` voxels.
     pub(crate) fn zeroed(s: Scalar, n: usize, path: &Path) -> Result<Buf> {
-        let fail = || Error::file(path, format!("cannot allocate {} bytes for {} {} voxels", n.saturating_mul(s.size()), n, s.name()));
+        let fail = || {
+            Error::file(
+                path,
+                format!(
+                    "cannot allocate {} bytes for {} {} voxels",
+                    n.saturating_mul(s.size()),
+                    n,
+                    s.name()
+                ),
+            )
+        };
         Ok(match s {
             Scalar::U8 => Buf::U8(try_zeroed(n).ok_or_else(fail)?),
             Scalar::I8 => Buf::I8(try_zeroed(n).ok_or_else(fail)?),
@@ -196,25 +205,45 @@ impl Buf {
             Buf::I32(v) => v.iter_mut().for_each(|x| *x = x.swap_bytes()),
             Buf::I64(v) => v.iter_mut().for_each(|x| *x = x.swap_bytes()),
             Buf::U64(v) => v.iter_mut().for_each(|x| *x = x.swap_bytes()),
-            Buf::F32(v) => v.iter_mut().for_each(|x| *x = f32::from_bits(x.to_bits().swap_bytes())),
-            Buf::F64(v) => v.iter_mut().for_each(|x| *x = f64::from_bits(x.to_bits().swap_bytes())),
+            Buf::F32(v) => v
+                .iter_mut()
+                .for_each(|x| *x = f32::from_bits(x.to_bits().swap_bytes())),
+            Buf::F64(v) => v
+                .iter_mut()
+                .for_each(|x| *x = f64::from_bits(x.to_bits().swap_bytes())),
         }
     }
 
     /// The buffer as voxel storage. 64-bit integers have no voxel type: they become int32
     /// when every value fits (label maps, categories), else float64, with a warning.
     pub(crate) fn finish(self, warnings: &mut Vec<String>) -> VoxelData {
-        fn wide<T: Copy + Into<i128>>(v: Vec<T>, name: &str, warnings: &mut Vec<String>) -> VoxelData {
+        fn wide<T: Copy + Into<i128>>(
+            v: Vec<T>,
+            name: &str,
+            warnings: &mut Vec<String>,
+        ) -> VoxelData {
             let fits = v.iter().all(|&x| {
                 let x: i128 = x.into();
                 x >= i32::MIN as i128 && x <= i32::MAX as i128
             });
             if fits {
-                warnings.push(format!("{name} voxels converted to int32 (every value fits)"));
-                Voxels::from_vec(v.into_iter().map(|x| Into::<i128>::into(x) as i32).collect::<Vec<i32>>()).into_voxel_data()
+                warnings.push(format!(
+                    "{name} voxels converted to int32 (every value fits)"
+                ));
+                Voxels::from_vec(
+                    v.into_iter()
+                        .map(|x| Into::<i128>::into(x) as i32)
+                        .collect::<Vec<i32>>(),
+                )
+                .into_voxel_data()
             } else {
                 warnings.push(format!("{name} voxels converted to float64 (values beyond int32; above 2^53 they round)"));
-                Voxels::from_vec(v.into_iter().map(|x| Into::<i128>::into(x) as f64).collect::<Vec<f64>>()).into_voxel_data()
+                Voxels::from_vec(
+                    v.into_iter()
+                        .map(|x| Into::<i128>::into(x) as f64)
+                        .collect::<Vec<f64>>(),
+                )
+                .into_voxel_data()
             }
         }
         match self {
@@ -282,7 +311,17 @@ pub(crate) fn payload_bytes(p: &Payload) -> Result<usize> {
     p.count
         .checked_mul(p.scalar.size())
         .filter(|&n| n as u64 <= voxcast::volume::MAX_VOXELS * 8)
-        .ok_or_else(|| Error::file(p.path, format!("{}: {} voxels of {} is too large", p.field, p.count, p.scalar.name())))
+        .ok_or_else(|| {
+            Error::file(
+                p.path,
+                format!(
+                    "{}: {} voxels of {} is too large",
+                    p.field,
+                    p.count,
+                    p.scalar.name()
+                ),
+            )
+        })
 }
 
 /// Loads a payload into voxel storage.
@@ -299,12 +338,15 @@ pub(crate) fn load_data(p: &Payload, warnings: &mut Vec<String>) -> Result<Voxel
 }
 
 fn file_len(path: &Path) -> Result<u64> {
-    Ok(std::fs::metadata(path).map_err(|e| Error::io(path, e))?.len())
+    Ok(std::fs::metadata(path)
+        .map_err(|e| Error::io(path, e))?
+        .len())
 }
 
 fn open_at(path: &Path, offset: u64) -> Result<File> {
     let mut f = File::open(path).map_err(|e| Error::io(path, e))?;
-    f.seek(SeekFrom::Start(offset)).map_err(|e| Error::io(path, e))?;
+    f.seek(SeekFrom::Start(offset))
+        .map_err(|e| Error::io(path, e))?;
     Ok(f)
 }
 
@@ -340,17 +382,28 @@ struct Mapped<T> {
 impl<T: bytemuck::Pod> AsRef<[T]> for Mapped<T> {
     fn as_ref(&self) -> &[T] {
         // alignment and length were checked when the map was made
-        bytemuck::cast_slice(&self.map[self.start..self.start + self.len * std::mem::size_of::<T>()])
+        bytemuck::cast_slice(
+            &self.map[self.start..self.start + self.len * std::mem::size_of::<T>()],
+        )
     }
 }
 
-fn mapped<T: bytemuck::Pod + voxcast::volume::Voxel>(map: memmap2::Mmap, start: usize, len: usize) -> Option<VoxelData>
+fn mapped<T: bytemuck::Pod + voxcast::volume::Voxel>(
+    map: memmap2::Mmap,
+    start: usize,
+    len: usize,
+) -> Option<VoxelData>
 where
     Voxels<T>: IntoVoxelData,
 {
     let bytes = map.get(start..start + len * std::mem::size_of::<T>())?;
     bytemuck::try_cast_slice::<u8, T>(bytes).ok()?;
-    let m: Mapped<T> = Mapped { map, start, len, _t: PhantomData };
+    let m: Mapped<T> = Mapped {
+        map,
+        start,
+        len,
+        _t: PhantomData,
+    };
     Some(Voxels::<T>::from_shared(Arc::new(m)).into_voxel_data())
 }
 
@@ -359,7 +412,9 @@ where
 /// fault: voxcast never writes to its inputs, and documents this.)
 fn try_map(p: &Payload) -> Result<Option<VoxelData>> {
     let need = payload_bytes(p)?;
-    let Some(vt) = p.scalar.voxel() else { return Ok(None) };
+    let Some(vt) = p.scalar.voxel() else {
+        return Ok(None);
+    };
     if !p.mmap || p.codec != Codec::Raw || p.endian != Endian::native() || need < MMAP_MIN_BYTES {
         return Ok(None);
     }
@@ -370,7 +425,9 @@ fn try_map(p: &Payload) -> Result<Option<VoxelData>> {
     let f = File::open(p.path).map_err(|e| Error::io(p.path, e))?;
     // SAFETY: the map is read-only; voxcast never modifies its inputs (see the docs on
     // concurrent truncation by other programs).
-    let Ok(map) = (unsafe { memmap2::MmapOptions::new().map(&f) }) else { return Ok(None) };
+    let Ok(map) = (unsafe { memmap2::MmapOptions::new().map(&f) }) else {
+        return Ok(None);
+    };
     let start = p.offset as usize;
     let n = p.count;
     Ok(match vt {
@@ -393,7 +450,12 @@ pub(crate) fn load_buf(p: &Payload) -> Result<Buf> {
             check_fits(p, need)?;
             let mut f = open_at(p.path, p.offset)?;
             let mut b = Buf::zeroed(p.scalar, p.count, p.path)?;
-            f.read_exact(b.bytes_mut()).map_err(|e| Error::file(p.path, format!("{}: reading {} bytes: {}", p.field, need, e)))?;
+            f.read_exact(b.bytes_mut()).map_err(|e| {
+                Error::file(
+                    p.path,
+                    format!("{}: reading {} bytes: {}", p.field, need, e),
+                )
+            })?;
             b.to_native(p.endian);
             Ok(b)
         }
@@ -401,7 +463,9 @@ pub(crate) fn load_buf(p: &Payload) -> Result<Buf> {
             let have = file_len(p.path)?.saturating_sub(p.offset);
             let f = std::io::BufReader::with_capacity(1 << 16, open_at(p.path, p.offset)?);
             match p.codec {
-                Codec::Gzip => read_stream(flate2::read::MultiGzDecoder::new(f), p, need, Some(have)),
+                Codec::Gzip => {
+                    read_stream(flate2::read::MultiGzDecoder::new(f), p, need, Some(have))
+                }
                 Codec::Zlib => read_stream(flate2::read::ZlibDecoder::new(f), p, need, Some(have)),
                 _ => read_stream(bzip2::read::MultiBzDecoder::new(f), p, need, None),
             }
@@ -410,10 +474,18 @@ pub(crate) fn load_buf(p: &Payload) -> Result<Buf> {
             let have = file_len(p.path)?.saturating_sub(p.offset);
             // each number takes at least one character and one separator
             if p.count as u64 > have / 2 + 1 {
-                return Err(Error::file(p.path, format!("{}: {} ascii values cannot fit in {} bytes", p.field, p.count, have)));
+                return Err(Error::file(
+                    p.path,
+                    format!(
+                        "{}: {} ascii values cannot fit in {} bytes",
+                        p.field, p.count, have
+                    ),
+                ));
             }
             let mut text = Vec::new();
-            open_at(p.path, p.offset)?.read_to_end(&mut text).map_err(|e| Error::io(p.path, e))?;
+            open_at(p.path, p.offset)?
+                .read_to_end(&mut text)
+                .map_err(|e| Error::io(p.path, e))?;
             parse_ascii(&text, p.scalar, p.count, p.path, p.field)
         }
     }
@@ -421,15 +493,40 @@ pub(crate) fn load_buf(p: &Payload) -> Result<Buf> {
 
 /// Decompresses exactly `need` bytes. With a bound on the stream's expansion the buffer is
 /// allocated at once; otherwise (or when the claim exceeds the bound) it grows with the data.
-pub(crate) fn read_stream<R: Read>(mut r: R, p: &Payload, need: usize, compressed: Option<u64>) -> Result<Buf> {
-    let plausible = compressed.is_some_and(|c| need as u64 <= c.saturating_mul(DEFLATE_MAX_RATIO).saturating_add(1 << 16));
+pub(crate) fn read_stream<R: Read>(
+    mut r: R,
+    p: &Payload,
+    need: usize,
+    compressed: Option<u64>,
+) -> Result<Buf> {
+    let plausible = compressed.is_some_and(|c| {
+        need as u64 <= c.saturating_mul(DEFLATE_MAX_RATIO).saturating_add(1 << 16)
+    });
     let corrupt = |got: usize, e: std::io::Error| {
-        Error::file(p.path, format!("{}: corrupt {} data after {} of {} bytes: {}", p.field, p.codec.name(), got, need, e))
+        Error::file(
+            p.path,
+            format!(
+                "{}: corrupt {} data after {} of {} bytes: {}",
+                p.field,
+                p.codec.name(),
+                got,
+                need,
+                e
+            ),
+        )
     };
     let short = |got: usize| {
         Error::file(
             p.path,
-            format!("{}: {} data end after {} bytes, but the header claims {} voxels of {} ({} bytes)", p.field, p.codec.name(), got, p.count, p.scalar.name(), need),
+            format!(
+                "{}: {} data end after {} bytes, but the header claims {} voxels of {} ({} bytes)",
+                p.field,
+                p.codec.name(),
+                got,
+                p.count,
+                p.scalar.name(),
+                need
+            ),
         )
     };
     if plausible {
@@ -463,20 +560,50 @@ pub(crate) fn read_stream<R: Read>(mut r: R, p: &Payload, need: usize, compresse
 }
 
 /// Parses whitespace-separated numbers into a buffer of `count` voxels.
-pub(crate) fn parse_ascii(text: &[u8], s: Scalar, count: usize, path: &Path, field: &str) -> Result<Buf> {
-    let text = std::str::from_utf8(text).map_err(|_| Error::file(path, format!("{field}: ascii data are not text")))?;
+pub(crate) fn parse_ascii(
+    text: &[u8],
+    s: Scalar,
+    count: usize,
+    path: &Path,
+    field: &str,
+) -> Result<Buf> {
+    let text = std::str::from_utf8(text)
+        .map_err(|_| Error::file(path, format!("{field}: ascii data are not text")))?;
     if count > text.len() / 2 + 1 {
-        return Err(Error::file(path, format!("{field}: {count} ascii values cannot fit in {} bytes", text.len())));
+        return Err(Error::file(
+            path,
+            format!(
+                "{field}: {count} ascii values cannot fit in {} bytes",
+                text.len()
+            ),
+        ));
     }
     let mut b = Buf::zeroed(s, count, path)?;
     let mut it = text.split_ascii_whitespace();
-    let bad = |i: usize, t: &str| Error::file(path, format!("{field}: ascii value #{i} '{}' is not a {}", t.chars().take(20).collect::<String>(), s.name()));
-    let short = |i: usize| Error::file(path, format!("{field}: only {i} ascii values, {count} expected"));
+    let bad = |i: usize, t: &str| {
+        Error::file(
+            path,
+            format!(
+                "{field}: ascii value #{i} '{}' is not a {}",
+                t.chars().take(20).collect::<String>(),
+                s.name()
+            ),
+        )
+    };
+    let short = |i: usize| {
+        Error::file(
+            path,
+            format!("{field}: only {i} ascii values, {count} expected"),
+        )
+    };
     macro_rules! fill {
         ($v:expr) => {
             for (i, x) in $v.iter_mut().enumerate() {
                 let t = it.next().ok_or_else(|| short(i))?;
-                *x = t.parse().or_else(|_| t.parse::<f64>().map(|f| f as _)).map_err(|_| bad(i, t))?;
+                *x = t
+                    .parse()
+                    .or_else(|_| t.parse::<f64>().map(|f| f as _))
+                    .map_err(|_| bad(i, t))?;
             }
         };
     }
@@ -488,7 +615,9 @@ pub(crate) fn parse_ascii(text: &[u8], s: Scalar, count: usize, path: &Path, fie
 pub(crate) fn read_head(path: &Path, max: usize) -> Result<Vec<u8>> {
     let f = File::open(path).map_err(|e| Error::io(path, e))?;
     let mut v = Vec::new();
-    f.take(max as u64).read_to_end(&mut v).map_err(|e| Error::io(path, e))?;
+    f.take(max as u64)
+        .read_to_end(&mut v)
+        .map_err(|e| Error::io(path, e))?;
     Ok(v)
 }
 
@@ -497,11 +626,23 @@ pub(crate) fn voxel_count(dims: &[usize], path: &Path, field: &str) -> Result<us
     let mut n: u64 = 1;
     for &d in dims {
         if d == 0 {
-            return Err(Error::file(path, format!("{field}: every size must be at least 1, got {dims:?}")));
+            return Err(Error::file(
+                path,
+                format!("{field}: every size must be at least 1, got {dims:?}"),
+            ));
         }
-        n = n.checked_mul(d as u64).filter(|&n| n <= voxcast::volume::MAX_VOXELS).ok_or_else(|| {
-            Error::file(path, format!("{field}: {dims:?} is more than the {} voxels voxcast accepts", voxcast::volume::MAX_VOXELS))
-        })?;
+        n = n
+            .checked_mul(d as u64)
+            .filter(|&n| n <= voxcast::volume::MAX_VOXELS)
+            .ok_or_else(|| {
+                Error::file(
+                    path,
+                    format!(
+                        "{field}: {dims:?} is more than the {} voxels voxcast accepts",
+                        voxcast::volume::MAX_VOXELS
+                    ),
+                )
+            })?;
     }
     Ok(n as usize)
 }

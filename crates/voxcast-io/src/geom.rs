@@ -54,41 +54,81 @@ fn dominant(v: &[f64; 3]) -> usize {
 
 /// Builds a grid from the world vector of one index step along each axis (spacing × direction)
 /// and the origin, all in LPS. Errors name `field` when an axis vector is zero or not finite.
-pub(crate) fn grid_from_axes(dims: [usize; 3], axes: [[f64; 3]; 3], origin: [f64; 3], path: &Path, field: &str) -> Result<Grid> {
+pub(crate) fn grid_from_axes(
+    dims: [usize; 3],
+    axes: [[f64; 3]; 3],
+    origin: [f64; 3],
+    path: &Path,
+    field: &str,
+) -> Result<Grid> {
     let mut spacing = [0.0; 3];
     let mut direction = [[0.0; 3]; 3];
     for a in 0..3 {
         let v = axes[a];
         let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         if !(n.is_finite() && n > 0.0) {
-            return Err(Error::file(path, format!("{field}: axis {a} has length {n} ({v:?}); it must be finite and non-zero")));
+            return Err(Error::file(
+                path,
+                format!("{field}: axis {a} has length {n} ({v:?}); it must be finite and non-zero"),
+            ));
         }
         spacing[a] = n;
         direction[a] = [v[0] / n, v[1] / n, v[2] / n];
     }
     if origin.iter().any(|o| !o.is_finite()) {
-        return Err(Error::file(path, format!("{field}: origin {origin:?} is not finite")));
+        return Err(Error::file(
+            path,
+            format!("{field}: origin {origin:?} is not finite"),
+        ));
     }
     let det = det3(direction);
     if !(det.abs() > 1e-6) {
-        return Err(Error::file(path, format!("{field}: the axes {axes:?} are degenerate (parallel or coplanar)")));
+        return Err(Error::file(
+            path,
+            format!("{field}: the axes {axes:?} are degenerate (parallel or coplanar)"),
+        ));
     }
-    let g = Grid { dims, spacing, origin, direction };
+    let g = Grid {
+        dims,
+        spacing,
+        origin,
+        direction,
+    };
     g.validate().map_err(|e| Error::file(path, e.to_string()))?;
     Ok(g)
 }
 
 /// A grid with identity direction, checked, errors naming the file.
-pub(crate) fn plain_grid(dims: [usize; 3], spacing: [f64; 3], origin: [f64; 3], path: &Path, field: &str) -> Result<Grid> {
+pub(crate) fn plain_grid(
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    origin: [f64; 3],
+    path: &Path,
+    field: &str,
+) -> Result<Grid> {
     if spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-        return Err(Error::file(path, format!("{field}: spacing {spacing:?} must be finite and positive")));
+        return Err(Error::file(
+            path,
+            format!("{field}: spacing {spacing:?} must be finite and positive"),
+        ));
     }
-    grid_from_axes(dims, [[spacing[0], 0.0, 0.0], [0.0, spacing[1], 0.0], [0.0, 0.0, spacing[2]]], origin, path, field)
+    grid_from_axes(
+        dims,
+        [
+            [spacing[0], 0.0, 0.0],
+            [0.0, spacing[1], 0.0],
+            [0.0, 0.0, spacing[2]],
+        ],
+        origin,
+        path,
+        field,
+    )
 }
 
 /// Determinant of the matrix whose rows are `m[0..3]`.
 pub(crate) fn det3(m: [[f64; 3]; 3]) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
@@ -102,15 +142,27 @@ pub(crate) fn num(s: &str, path: &Path, field: &str) -> Result<f64> {
     let s = s.trim();
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(Error::file(path, format!("{field}: '{}' is not a finite number", s.chars().take(40).collect::<String>()))),
+        _ => Err(Error::file(
+            path,
+            format!(
+                "{field}: '{}' is not a finite number",
+                s.chars().take(40).collect::<String>()
+            ),
+        )),
     }
 }
 
 /// Parses a whitespace-separated list of exactly `n` finite numbers.
 pub(crate) fn nums(s: &str, n: usize, path: &Path, field: &str) -> Result<Vec<f64>> {
-    let v: Vec<f64> = s.split_whitespace().map(|t| num(t, path, field)).collect::<Result<_>>()?;
+    let v: Vec<f64> = s
+        .split_whitespace()
+        .map(|t| num(t, path, field))
+        .collect::<Result<_>>()?;
     if v.len() != n {
-        return Err(Error::file(path, format!("{field}: {} values given, {n} expected", v.len())));
+        return Err(Error::file(
+            path,
+            format!("{field}: {} values given, {n} expected", v.len()),
+        ));
     }
     Ok(v)
 }
@@ -118,5 +170,13 @@ pub(crate) fn nums(s: &str, n: usize, path: &Path, field: &str) -> Result<Vec<f6
 /// Parses a non-negative integer size or names the field.
 pub(crate) fn size(s: &str, path: &Path, field: &str) -> Result<usize> {
     let s = s.trim();
-    s.parse::<usize>().map_err(|_| Error::file(path, format!("{field}: '{}' is not a size (a whole number ≥ 0)", s.chars().take(40).collect::<String>())))
+    s.parse::<usize>().map_err(|_| {
+        Error::file(
+            path,
+            format!(
+                "{field}: '{}' is not a size (a whole number ≥ 0)",
+                s.chars().take(40).collect::<String>()
+            ),
+        )
+    })
 }

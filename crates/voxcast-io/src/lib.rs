@@ -12,20 +12,20 @@ use std::path::{Path, PathBuf};
 
 use voxcast::{Error, Result, Volume, VoxelType};
 
-pub mod decode;
-pub mod dicom;
-pub mod geom;
-pub mod metaimage;
-pub mod mrc;
-pub mod nifti;
-pub mod npy;
-pub mod nrrd;
-pub mod raw;
+mod decode;
+mod dicom;
+mod geom;
+mod metaimage;
+mod mrc;
+mod nifti;
+mod npy;
+mod nrrd;
+mod raw;
 pub mod rescale;
-pub mod stack;
-pub mod tiff;
-pub mod vtk_legacy;
-pub mod vtk_xml;
+mod stack;
+mod tiff;
+mod vtk_legacy;
+mod vtk_xml;
 mod write_util;
 
 pub use decode::Endian;
@@ -111,7 +111,13 @@ pub struct ReadOptions {
 
 impl Default for ReadOptions {
     fn default() -> Self {
-        ReadOptions { raw: None, spacing: None, origin: None, series: None, memory_map: true }
+        ReadOptions {
+            raw: None,
+            spacing: None,
+            origin: None,
+            series: None,
+            memory_map: true,
+        }
     }
 }
 
@@ -164,7 +170,10 @@ impl VolumeFile {
         if self.oriented {
             orientation_words(self.volume.grid())
         } else {
-            format!("{} (no orientation in file: grid axes)", orientation_words(self.volume.grid()))
+            format!(
+                "{} (no orientation in file: grid axes)",
+                orientation_words(self.volume.grid())
+            )
         }
     }
 }
@@ -180,13 +189,28 @@ pub(crate) struct Loaded {
 
 impl Loaded {
     /// A volume with nothing rescaled.
-    pub(crate) fn plain(volume: Volume, oriented: bool, stored_type: &str, warnings: Vec<String>) -> Loaded {
-        Loaded { volume, oriented, stored_type: stored_type.to_string(), rescale: None, warnings }
+    pub(crate) fn plain(
+        volume: Volume,
+        oriented: bool,
+        stored_type: &str,
+        warnings: Vec<String>,
+    ) -> Loaded {
+        Loaded {
+            volume,
+            oriented,
+            stored_type: stored_type.to_string(),
+            rescale: None,
+            warnings,
+        }
     }
 }
 
 /// Builds a volume, errors naming the file.
-pub(crate) fn make_volume(grid: voxcast::Grid, data: voxcast::VoxelData, path: &Path) -> Result<Volume> {
+pub(crate) fn make_volume(
+    grid: voxcast::Grid,
+    data: voxcast::VoxelData,
+    path: &Path,
+) -> Result<Volume> {
     Volume::new(grid, data).map_err(|e| Error::file(path, e.to_string()))
 }
 
@@ -198,14 +222,27 @@ pub fn detect(path: &Path, opts: &ReadOptions) -> Result<Format> {
     }
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_dir() {
-        return if stack::slice_files(path)?.is_empty() { Ok(Format::Dicom) } else { Ok(Format::SliceStack) };
+        return if stack::slice_files(path)?.is_empty() {
+            Ok(Format::Dicom)
+        } else {
+            Ok(Format::SliceStack)
+        };
     }
-    let name = path.file_name().map(|n| n.to_string_lossy().to_lowercase()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
     let ext = |e: &str| name.ends_with(e);
     if ext(".nrrd") || ext(".nhdr") {
         return Ok(Format::Nrrd);
     }
-    if ext(".nii") || ext(".nii.gz") || ext(".hdr") || ext(".img") || ext(".hdr.gz") || ext(".img.gz") {
+    if ext(".nii")
+        || ext(".nii.gz")
+        || ext(".hdr")
+        || ext(".img")
+        || ext(".hdr.gz")
+        || ext(".img.gz")
+    {
         return nifti::version(path);
     }
     if ext(".mha") || ext(".mhd") {
@@ -256,7 +293,12 @@ pub fn detect(path: &Path, opts: &ReadOptions) -> Result<Format> {
 
 /// Reads a volume file (or a DICOM / slice folder), detecting the format.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<VolumeFile> {
-    let format = detect(path, opts)?;
+    read_as(path, detect(path, opts)?, opts)
+}
+
+/// Reads a file with the reader of `format`, whatever its name (for fuzzing and for files
+/// with unusual extensions).
+pub fn read_as(path: &Path, format: Format, opts: &ReadOptions) -> Result<VolumeFile> {
     let l = match format {
         Format::Nrrd => nrrd::read(path, opts)?,
         Format::Nifti1 | Format::Nifti2 => nifti::read(path, opts)?,
@@ -297,7 +339,10 @@ pub struct WriteOptions {
 /// folder, then renamed over the target.
 pub fn write(path: &Path, volume: &Volume, opts: &WriteOptions) -> Result<()> {
     write_util::refuse_inputs(path, &opts.inputs)?;
-    let name = path.file_name().map(|n| n.to_string_lossy().to_lowercase()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
     if name.ends_with(".nrrd") {
         write_util::atomic(path, |w| nrrd::write(w, volume, opts.compress))
     } else if name.ends_with(".nii.gz") {
@@ -307,6 +352,9 @@ pub fn write(path: &Path, volume: &Volume, opts: &WriteOptions) -> Result<()> {
     } else if name.ends_with(".npy") {
         write_util::atomic(path, |w| npy::write(w, volume))
     } else {
-        Err(Error::file(path, "cannot tell the output format: use .nrrd, .nii, .nii.gz or .npy"))
+        Err(Error::file(
+            path,
+            "cannot tell the output format: use .nrrd, .nii, .nii.gz or .npy",
+        ))
     }
 }

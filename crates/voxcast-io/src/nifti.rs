@@ -34,15 +34,22 @@ struct Header {
 }
 
 fn gz(path: &Path) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz"))
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"))
 }
 
 /// The first `n` bytes of the (possibly gzip-compressed) file.
 fn head_bytes(path: &Path, n: usize) -> Result<Vec<u8>> {
     let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut v = Vec::with_capacity(n);
-    let r: Box<dyn Read> = if gz(path) { Box::new(flate2::read::MultiGzDecoder::new(f)) } else { Box::new(f) };
-    r.take(n as u64).read_to_end(&mut v).map_err(|e| Error::file(path, format!("reading the header: {e}")))?;
+    let r: Box<dyn Read> = if gz(path) {
+        Box::new(flate2::read::MultiGzDecoder::new(f))
+    } else {
+        Box::new(f)
+    };
+    r.take(n as u64)
+        .read_to_end(&mut v)
+        .map_err(|e| Error::file(path, format!("reading the header: {e}")))?;
     Ok(v)
 }
 
@@ -50,13 +57,19 @@ fn head_bytes(path: &Path, n: usize) -> Result<Vec<u8>> {
 pub(crate) fn version(path: &Path) -> Result<Format> {
     let h = head_bytes(&header_path(path), 4)?;
     if h.len() < 4 {
-        return Err(Error::file(path, "sizeof_hdr: file too short for a NIfTI header"));
+        return Err(Error::file(
+            path,
+            "sizeof_hdr: file too short for a NIfTI header",
+        ));
     }
     let b = [h[0], h[1], h[2], h[3]];
     match (i32::from_le_bytes(b), i32::from_be_bytes(b)) {
         (348, _) | (_, 348) => Ok(Format::Nifti1),
         (540, _) | (_, 540) => Ok(Format::Nifti2),
-        (l, _) => Err(Error::file(path, format!("sizeof_hdr: {l} is neither 348 (NIfTI-1) nor 540 (NIfTI-2)"))),
+        (l, _) => Err(Error::file(
+            path,
+            format!("sizeof_hdr: {l} is neither 348 (NIfTI-1) nor 540 (NIfTI-2)"),
+        )),
     }
 }
 
@@ -74,7 +87,12 @@ fn header_path(path: &Path) -> PathBuf {
 /// For a header of a pair, the image file next to it.
 fn image_path(hdr: &Path) -> Result<PathBuf> {
     let s = hdr.to_string_lossy();
-    for (h, i) in [(".hdr.gz", ".img.gz"), (".hdr", ".img"), (".HDR", ".IMG"), (".hdr", ".img.gz")] {
+    for (h, i) in [
+        (".hdr.gz", ".img.gz"),
+        (".hdr", ".img"),
+        (".HDR", ".IMG"),
+        (".hdr", ".img.gz"),
+    ] {
         if let Some(stem) = s.strip_suffix(h) {
             let p = PathBuf::from(format!("{stem}{i}"));
             if p.exists() {
@@ -82,7 +100,10 @@ fn image_path(hdr: &Path) -> Result<PathBuf> {
             }
         }
     }
-    Err(Error::file(hdr, "magic: 'ni1' (header/image pair) but no .img file beside the header"))
+    Err(Error::file(
+        hdr,
+        "magic: 'ni1' (header/image pair) but no .img file beside the header",
+    ))
 }
 
 struct Rd<'a> {
@@ -118,16 +139,27 @@ impl Rd<'_> {
 
 fn parse_header(b: &[u8], path: &Path) -> Result<Header> {
     if b.len() < 4 {
-        return Err(Error::file(path, "sizeof_hdr: file too short for a NIfTI header"));
+        return Err(Error::file(
+            path,
+            "sizeof_hdr: file too short for a NIfTI header",
+        ));
     }
     let first = [b[0], b[1], b[2], b[3]];
     let (size, endian) = match (i32::from_le_bytes(first), i32::from_be_bytes(first)) {
         (s @ (348 | 540), _) => (s, Endian::Little),
         (_, s @ (348 | 540)) => (s, Endian::Big),
-        (l, _) => return Err(Error::file(path, format!("sizeof_hdr: {l} is neither 348 nor 540"))),
+        (l, _) => {
+            return Err(Error::file(
+                path,
+                format!("sizeof_hdr: {l} is neither 348 nor 540"),
+            ))
+        }
     };
     if b.len() < size as usize {
-        return Err(Error::file(path, format!("header: {} bytes, sizeof_hdr says {size}", b.len())));
+        return Err(Error::file(
+            path,
+            format!("header: {} bytes, sizeof_hdr says {size}", b.len()),
+        ));
     }
     let r = Rd { b, e: endian };
     let mut pixdim = [0.0; 8];
@@ -135,11 +167,17 @@ fn parse_header(b: &[u8], path: &Path) -> Result<Header> {
     let mut quatern = [0.0; 6];
     let h = if size == 348 {
         let magic = &b[344..348];
-        let single_file = match magic {
-            b"n+1\0" => true,
-            b"ni1\0" => false,
-            _ => return Err(Error::file(path, format!("magic: {magic:?} is not NIfTI-1 ('n+1' or 'ni1'; ANALYZE 7.5 is not read)"))),
-        };
+        let single_file =
+            match magic {
+                b"n+1\0" => true,
+                b"ni1\0" => false,
+                _ => return Err(Error::file(
+                    path,
+                    format!(
+                        "magic: {magic:?} is not NIfTI-1 ('n+1' or 'ni1'; ANALYZE 7.5 is not read)"
+                    ),
+                )),
+            };
         let dims = (0..8).map(|i| r.i16(40 + 2 * i) as i64).collect();
         for (i, p) in pixdim.iter_mut().enumerate() {
             *p = r.f32(76 + 4 * i);
@@ -172,7 +210,12 @@ fn parse_header(b: &[u8], path: &Path) -> Result<Header> {
         let single_file = match &magic[..4] {
             b"n+2\0" => true,
             b"ni2\0" => false,
-            _ => return Err(Error::file(path, format!("magic: {magic:?} is not NIfTI-2"))),
+            _ => {
+                return Err(Error::file(
+                    path,
+                    format!("magic: {magic:?} is not NIfTI-2"),
+                ))
+            }
         };
         let dims = (0..8).map(|i| r.i64(16 + 8 * i)).collect();
         for (i, p) in pixdim.iter_mut().enumerate() {
@@ -217,25 +260,52 @@ fn scalar(dt: i16, path: &Path) -> Result<Scalar> {
         768 => Scalar::U32,
         1024 => Scalar::I64,
         1280 => Scalar::U64,
-        32 | 1792 | 2048 => return Err(Error::file(path, format!("datatype: {dt} is complex; voxcast renders real scalars"))),
-        128 | 2304 => return Err(Error::file(path, format!("datatype: {dt} is RGB colour; voxcast renders scalar volumes"))),
-        _ => return Err(Error::file(path, format!("datatype: {dt} is not a NIfTI scalar type voxcast reads"))),
+        32 | 1792 | 2048 => {
+            return Err(Error::file(
+                path,
+                format!("datatype: {dt} is complex; voxcast renders real scalars"),
+            ))
+        }
+        128 | 2304 => {
+            return Err(Error::file(
+                path,
+                format!("datatype: {dt} is RGB colour; voxcast renders scalar volumes"),
+            ))
+        }
+        _ => {
+            return Err(Error::file(
+                path,
+                format!("datatype: {dt} is not a NIfTI scalar type voxcast reads"),
+            ))
+        }
     })
 }
 
 /// The affine rows (RAS) the header defines, and whether it carries orientation.
 fn ras_affine(h: &Header, path: &Path) -> Result<([[f64; 4]; 3], bool)> {
-    let pd = |i: usize| if h.pixdim[i].is_finite() && h.pixdim[i] != 0.0 { h.pixdim[i].abs() } else { 1.0 };
+    let pd = |i: usize| {
+        if h.pixdim[i].is_finite() && h.pixdim[i] != 0.0 {
+            h.pixdim[i].abs()
+        } else {
+            1.0
+        }
+    };
     if h.sform_code > 0 {
         if h.srow.iter().flatten().any(|x| !x.is_finite()) {
-            return Err(Error::file(path, "srow_x/y/z: sform has a non-finite entry"));
+            return Err(Error::file(
+                path,
+                "srow_x/y/z: sform has a non-finite entry",
+            ));
         }
         return Ok((h.srow, true));
     }
     if h.qform_code > 0 {
         let [b, c, d, qx, qy, qz] = h.quatern;
         if [b, c, d, qx, qy, qz].iter().any(|x| !x.is_finite()) {
-            return Err(Error::file(path, "quatern_b/c/d, qoffset: qform has a non-finite entry"));
+            return Err(Error::file(
+                path,
+                "quatern_b/c/d, qoffset: qform has a non-finite entry",
+            ));
         }
         let a2 = 1.0 - (b * b + c * c + d * d);
         // rounding makes a slightly negative a²: a = 0 then, as the NIfTI reference code does
@@ -246,9 +316,21 @@ fn ras_affine(h: &Header, path: &Path) -> Result<([[f64; 4]; 3], bool)> {
             (a2.sqrt(), b, c, d)
         };
         let r = [
-            [a * a + b * b - c * c - d * d, 2.0 * (b * c - a * d), 2.0 * (b * d + a * c)],
-            [2.0 * (b * c + a * d), a * a + c * c - b * b - d * d, 2.0 * (c * d - a * b)],
-            [2.0 * (b * d - a * c), 2.0 * (c * d + a * b), a * a + d * d - c * c - b * b],
+            [
+                a * a + b * b - c * c - d * d,
+                2.0 * (b * c - a * d),
+                2.0 * (b * d + a * c),
+            ],
+            [
+                2.0 * (b * c + a * d),
+                a * a + c * c - b * b - d * d,
+                2.0 * (c * d - a * b),
+            ],
+            [
+                2.0 * (b * d - a * c),
+                2.0 * (c * d + a * b),
+                a * a + d * d - c * c - b * b,
+            ],
         ];
         let qfac = if h.pixdim[0] < 0.0 { -1.0 } else { 1.0 };
         let s = [pd(1), pd(2), pd(3) * qfac];
@@ -263,7 +345,14 @@ fn ras_affine(h: &Header, path: &Path) -> Result<([[f64; 4]; 3], bool)> {
         m[2][3] = qz;
         return Ok((m, true));
     }
-    Ok(([[pd(1), 0.0, 0.0, 0.0], [0.0, pd(2), 0.0, 0.0], [0.0, 0.0, pd(3), 0.0]], false))
+    Ok((
+        [
+            [pd(1), 0.0, 0.0, 0.0],
+            [0.0, pd(2), 0.0, 0.0],
+            [0.0, 0.0, pd(3), 0.0],
+        ],
+        false,
+    ))
 }
 
 /// Reads a NIfTI-1/2 file or header/image pair.
@@ -274,14 +363,20 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let sc = scalar(h.datatype, &hpath)?;
     let nd = h.dims[0];
     if !(1..=7).contains(&nd) {
-        return Err(Error::file(&hpath, format!("dim[0]: {nd} dimensions, 1 to 7 allowed")));
+        return Err(Error::file(
+            &hpath,
+            format!("dim[0]: {nd} dimensions, 1 to 7 allowed"),
+        ));
     }
     let mut dims = [1usize; 3];
     let mut extra: u64 = 1;
     for i in 1..=nd as usize {
         let d = h.dims[i];
         if d < 1 {
-            return Err(Error::file(&hpath, format!("dim[{i}]: {d}, every used dimension must be at least 1")));
+            return Err(Error::file(
+                &hpath,
+                format!("dim[{i}]: {d}, every used dimension must be at least 1"),
+            ));
         }
         if i <= 3 {
             dims[i - 1] = d as usize;
@@ -291,25 +386,56 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     }
     let mut warnings = Vec::new();
     if extra > 1 {
-        warnings.push(format!("{nd}-D file with {extra} volumes: the first is read"));
+        warnings.push(format!(
+            "{nd}-D file with {extra} volumes: the first is read"
+        ));
     }
     let count = decode::voxel_count(&dims, &hpath, "dim")?;
     let (m, oriented) = ras_affine(&h, &hpath)?;
     let axes = [0, 1, 2].map(|c| flip_xy([m[0][c], m[1][c], m[2][c]]));
     let origin = flip_xy([m[0][3], m[1][3], m[2][3]]);
-    let grid = geom::grid_from_axes(dims, axes, origin, &hpath, if h.sform_code > 0 { "srow_x/y/z" } else { "pixdim/qform" })?;
+    let grid = geom::grid_from_axes(
+        dims,
+        axes,
+        origin,
+        &hpath,
+        if h.sform_code > 0 {
+            "srow_x/y/z"
+        } else {
+            "pixdim/qform"
+        },
+    )?;
 
     let min_off = if h.version == 1 { 352.0 } else { 544.0 };
     let (dpath, offset) = if h.single_file {
         if !(h.vox_offset.is_finite() && h.vox_offset >= min_off - 0.5 && h.vox_offset < 1e15) {
-            return Err(Error::file(&hpath, format!("vox_offset: {} (must be at least {min_off} in a single-file NIfTI)", h.vox_offset)));
+            return Err(Error::file(
+                &hpath,
+                format!(
+                    "vox_offset: {} (must be at least {min_off} in a single-file NIfTI)",
+                    h.vox_offset
+                ),
+            ));
         }
         (hpath.clone(), h.vox_offset as u64)
     } else {
-        let off = if h.vox_offset.is_finite() && h.vox_offset >= 0.0 && h.vox_offset < 1e15 { h.vox_offset as u64 } else { 0 };
+        let off = if h.vox_offset.is_finite() && h.vox_offset >= 0.0 && h.vox_offset < 1e15 {
+            h.vox_offset as u64
+        } else {
+            0
+        };
         (image_path(&hpath)?, off)
     };
-    let p = Payload { path: &dpath, offset, codec: Codec::Raw, scalar: sc, endian: h.endian, count, field: "dim", mmap: opts.memory_map };
+    let p = Payload {
+        path: &dpath,
+        offset,
+        codec: Codec::Raw,
+        scalar: sc,
+        endian: h.endian,
+        count,
+        field: "dim",
+        mmap: opts.memory_map,
+    };
     let data = if gz(&dpath) {
         read_gz(&p)?.finish(&mut warnings)
     } else {
@@ -317,7 +443,13 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     };
     let (data, rescale) = crate::rescale::apply(data, h.slope, h.inter);
     let volume = crate::make_volume(grid, data, path)?;
-    Ok(Loaded { volume, oriented, stored_type: sc.name().to_string(), rescale, warnings })
+    Ok(Loaded {
+        volume,
+        oriented,
+        stored_type: sc.name().to_string(),
+        rescale,
+        warnings,
+    })
 }
 
 /// A gzip-compressed file: the offset is in the decompressed stream, so skip to it there.
@@ -325,13 +457,32 @@ fn read_gz(p: &Payload) -> Result<Buf> {
     let f = std::fs::File::open(p.path).map_err(|e| Error::io(p.path, e))?;
     let clen = f.metadata().map_err(|e| Error::io(p.path, e))?.len();
     let mut z = flate2::read::MultiGzDecoder::new(std::io::BufReader::with_capacity(1 << 16, f));
-    let skipped = std::io::copy(&mut (&mut z).take(p.offset), &mut std::io::sink())
-        .map_err(|e| Error::file(p.path, format!("vox_offset: corrupt gzip data before the voxels: {e}")))?;
+    let skipped =
+        std::io::copy(&mut (&mut z).take(p.offset), &mut std::io::sink()).map_err(|e| {
+            Error::file(
+                p.path,
+                format!("vox_offset: corrupt gzip data before the voxels: {e}"),
+            )
+        })?;
     if skipped < p.offset {
-        return Err(Error::file(p.path, format!("vox_offset: {} but the decompressed file ends at {skipped}", p.offset)));
+        return Err(Error::file(
+            p.path,
+            format!(
+                "vox_offset: {} but the decompressed file ends at {skipped}",
+                p.offset
+            ),
+        ));
     }
     let need = decode::payload_bytes(p)?;
-    decode::read_stream(z, &Payload { codec: Codec::Gzip, ..*p }, need, Some(clen))
+    decode::read_stream(
+        z,
+        &Payload {
+            codec: Codec::Gzip,
+            ..*p
+        },
+        need,
+        Some(clen),
+    )
 }
 
 fn datatype(t: VoxelType) -> (i16, i16) {
@@ -366,20 +517,40 @@ fn quatern(cols: [[f64; 3]; 3]) -> ([f64; 3], f64) {
     let a = r[0][0] + r[1][1] + r[2][2] + 1.0;
     let (a, b, c, d) = if a > 0.5 {
         let a = 0.5 * a.sqrt();
-        (a, 0.25 * (r[2][1] - r[1][2]) / a, 0.25 * (r[0][2] - r[2][0]) / a, 0.25 * (r[1][0] - r[0][1]) / a)
+        (
+            a,
+            0.25 * (r[2][1] - r[1][2]) / a,
+            0.25 * (r[0][2] - r[2][0]) / a,
+            0.25 * (r[1][0] - r[0][1]) / a,
+        )
     } else {
         let xd = 1.0 + r[0][0] - (r[1][1] + r[2][2]);
         let yd = 1.0 + r[1][1] - (r[0][0] + r[2][2]);
         let zd = 1.0 + r[2][2] - (r[0][0] + r[1][1]);
         if xd > 1.0 {
             let b = 0.5 * xd.sqrt();
-            (0.25 * (r[2][1] - r[1][2]) / b, b, 0.25 * (r[0][1] + r[1][0]) / b, 0.25 * (r[0][2] + r[2][0]) / b)
+            (
+                0.25 * (r[2][1] - r[1][2]) / b,
+                b,
+                0.25 * (r[0][1] + r[1][0]) / b,
+                0.25 * (r[0][2] + r[2][0]) / b,
+            )
         } else if yd > 1.0 {
             let c = 0.5 * yd.sqrt();
-            (0.25 * (r[0][2] - r[2][0]) / c, 0.25 * (r[0][1] + r[1][0]) / c, c, 0.25 * (r[1][2] + r[2][1]) / c)
+            (
+                0.25 * (r[0][2] - r[2][0]) / c,
+                0.25 * (r[0][1] + r[1][0]) / c,
+                c,
+                0.25 * (r[1][2] + r[2][1]) / c,
+            )
         } else {
             let d = 0.5 * zd.sqrt();
-            (0.25 * (r[1][0] - r[0][1]) / d, 0.25 * (r[0][2] + r[2][0]) / d, 0.25 * (r[1][2] + r[2][1]) / d, d)
+            (
+                0.25 * (r[1][0] - r[0][1]) / d,
+                0.25 * (r[0][2] + r[2][0]) / d,
+                0.25 * (r[1][2] + r[2][1]) / d,
+                d,
+            )
         }
     };
     let s = if a < 0.0 { -1.0 } else { 1.0 };
@@ -393,9 +564,21 @@ pub(crate) fn write(w: &mut dyn Write, v: &Volume, gzip: bool) -> Result<()> {
     let mut h = vec![0u8; 352];
     let put = |h: &mut Vec<u8>, o: usize, b: &[u8]| h[o..o + b.len()].copy_from_slice(b);
     put(&mut h, 0, &348i32.to_le_bytes());
-    let dims = [3i16, g.dims[0] as i16, g.dims[1] as i16, g.dims[2] as i16, 1, 1, 1, 1];
+    let dims = [
+        3i16,
+        g.dims[0] as i16,
+        g.dims[1] as i16,
+        g.dims[2] as i16,
+        1,
+        1,
+        1,
+        1,
+    ];
     if g.dims.iter().any(|&d| d > i16::MAX as usize) {
-        return Err(Error::Unsupported(format!("NIfTI-1 holds at most 32767 points per axis, the volume has {:?}", g.dims)));
+        return Err(Error::Unsupported(format!(
+            "NIfTI-1 holds at most 32767 points per axis, the volume has {:?}",
+            g.dims
+        )));
     }
     for (i, d) in dims.iter().enumerate() {
         put(&mut h, 40 + 2 * i, &d.to_le_bytes());
@@ -405,7 +588,16 @@ pub(crate) fn write(w: &mut dyn Write, v: &Volume, gzip: bool) -> Result<()> {
     put(&mut h, 72, &bitpix.to_le_bytes());
     let cols = [0, 1, 2].map(|a| flip_xy(g.direction[a]));
     let (q, qfac) = quatern(cols);
-    let pixdim = [qfac, g.spacing[0], g.spacing[1], g.spacing[2], 1.0, 1.0, 1.0, 1.0];
+    let pixdim = [
+        qfac,
+        g.spacing[0],
+        g.spacing[1],
+        g.spacing[2],
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+    ];
     for (i, p) in pixdim.iter().enumerate() {
         put(&mut h, 76 + 4 * i, &(*p as f32).to_le_bytes());
     }
@@ -420,7 +612,12 @@ pub(crate) fn write(w: &mut dyn Write, v: &Volume, gzip: bool) -> Result<()> {
         put(&mut h, 256 + 4 * i, &(*x as f32).to_le_bytes());
     }
     for row in 0..3 {
-        let vals = [cols[0][row] * g.spacing[0], cols[1][row] * g.spacing[1], cols[2][row] * g.spacing[2], o[row]];
+        let vals = [
+            cols[0][row] * g.spacing[0],
+            cols[1][row] * g.spacing[1],
+            cols[2][row] * g.spacing[2],
+            o[row],
+        ];
         for (c, x) in vals.iter().enumerate() {
             put(&mut h, 280 + 16 * row + 4 * c, &(*x as f32).to_le_bytes());
         }

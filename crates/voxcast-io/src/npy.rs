@@ -12,12 +12,20 @@ use std::path::Path;
 
 use voxcast::{Error, Result, Volume, VoxelType};
 
-use crate::decode::{self, each_buf, Buf, Codec, Endian, Payload, Scalar};
+use crate::decode::{self, Buf, Codec, Endian, Payload, Scalar};
 use crate::write_util::{le_bytes, werr};
 use crate::{Loaded, ReadOptions};
 
 fn descr(d: &str, path: &Path) -> Result<(Scalar, Endian)> {
-    let bad = || Error::file(path, format!("descr: '{}' is not a scalar dtype voxcast reads", d.chars().take(40).collect::<String>()));
+    let bad = || {
+        Error::file(
+            path,
+            format!(
+                "descr: '{}' is not a scalar dtype voxcast reads",
+                d.chars().take(40).collect::<String>()
+            ),
+        )
+    };
     let (e, t) = d.split_at(d.char_indices().nth(1).map_or(0, |(i, _)| i).min(d.len()));
     let endian = match e {
         "<" | "|" | "=" => Endian::Little,
@@ -42,8 +50,13 @@ fn descr(d: &str, path: &Path) -> Result<(Scalar, Endian)> {
 
 /// The value of `'key':` in the header dict, up to the next top-level comma.
 fn dict_value<'a>(h: &'a str, key: &str) -> Option<&'a str> {
-    let k = h.find(&format!("'{key}'")).or_else(|| h.find(&format!("\"{key}\"")))?;
-    let rest = h[k + key.len() + 2..].trim_start().strip_prefix(':')?.trim_start();
+    let k = h
+        .find(&format!("'{key}'"))
+        .or_else(|| h.find(&format!("\"{key}\"")))?;
+    let rest = h[k + key.len() + 2..]
+        .trim_start()
+        .strip_prefix(':')?
+        .trim_start();
     if rest.starts_with('(') {
         let e = rest.find(')')?;
         Some(&rest[..=e])
@@ -61,19 +74,36 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     }
     let (hlen, start) = match head[6] {
         1 => (u16::from_le_bytes([head[8], head[9]]) as usize, 10),
-        2 | 3 if head.len() >= 12 => (u32::from_le_bytes([head[8], head[9], head[10], head[11]]) as usize, 12),
-        v => return Err(Error::file(path, format!("version: {v} is not a .npy version voxcast reads"))),
+        2 | 3 if head.len() >= 12 => (
+            u32::from_le_bytes([head[8], head[9], head[10], head[11]]) as usize,
+            12,
+        ),
+        v => {
+            return Err(Error::file(
+                path,
+                format!("version: {v} is not a .npy version voxcast reads"),
+            ))
+        }
     };
-    let h = head.get(start..start + hlen).ok_or_else(|| Error::file(path, format!("header_len: {hlen} bytes run past the file")))?;
+    let h = head
+        .get(start..start + hlen)
+        .ok_or_else(|| Error::file(path, format!("header_len: {hlen} bytes run past the file")))?;
     let h = String::from_utf8_lossy(h);
-    let d = dict_value(&h, "descr").ok_or_else(|| Error::file(path, "descr: missing from the header"))?;
+    let d = dict_value(&h, "descr")
+        .ok_or_else(|| Error::file(path, "descr: missing from the header"))?;
     let (sc, endian) = descr(d.trim_matches(|c| c == '\'' || c == '"'), path)?;
     let fortran = match dict_value(&h, "fortran_order") {
         Some("True") => true,
         Some("False") => false,
-        other => return Err(Error::file(path, format!("fortran_order: {other:?} is not True or False"))),
+        other => {
+            return Err(Error::file(
+                path,
+                format!("fortran_order: {other:?} is not True or False"),
+            ))
+        }
     };
-    let shape = dict_value(&h, "shape").ok_or_else(|| Error::file(path, "shape: missing from the header"))?;
+    let shape = dict_value(&h, "shape")
+        .ok_or_else(|| Error::file(path, "shape: missing from the header"))?;
     let shape: Vec<usize> = shape
         .trim_matches(|c| c == '(' || c == ')')
         .split(',')
@@ -90,10 +120,24 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         [nz, ny, nx] => [nx, ny, nz],
         [ny, nx] => [nx, ny, 1],
         [nx] => [nx, 1, 1],
-        _ => return Err(Error::file(path, format!("shape: {shape:?}; voxcast reads 1-, 2- and 3-D arrays"))),
+        _ => {
+            return Err(Error::file(
+                path,
+                format!("shape: {shape:?}; voxcast reads 1-, 2- and 3-D arrays"),
+            ))
+        }
     };
     let count = decode::voxel_count(&dims, path, "shape")?;
-    let p = Payload { path, offset: (start + hlen) as u64, codec: Codec::Raw, scalar: sc, endian, count, field: "shape", mmap: opts.memory_map };
+    let p = Payload {
+        path,
+        offset: (start + hlen) as u64,
+        codec: Codec::Raw,
+        scalar: sc,
+        endian,
+        count,
+        field: "shape",
+        mmap: opts.memory_map,
+    };
     let mut warnings = Vec::new();
     let data = if fortran && dims.iter().filter(|&&d| d > 1).count() > 1 {
         let b = decode::load_buf(&p)?;
@@ -101,7 +145,13 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     } else {
         decode::load_data(&p, &mut warnings)?
     };
-    let grid = crate::geom::plain_grid(dims, opts.spacing.unwrap_or([1.0; 3]), opts.origin.unwrap_or([0.0; 3]), path, "spacing")?;
+    let grid = crate::geom::plain_grid(
+        dims,
+        opts.spacing.unwrap_or([1.0; 3]),
+        opts.origin.unwrap_or([0.0; 3]),
+        path,
+        "spacing",
+    )?;
     let volume = crate::make_volume(grid, data, path)?;
     Ok(Loaded::plain(volume, false, sc.name(), warnings))
 }
@@ -146,7 +196,6 @@ fn transpose(b: Buf, dims: [usize; 3], path: &Path) -> Result<Buf> {
         (Buf::F64(s), Buf::F64(d)) => tr!(s, d),
         _ => {}
     }
-    let _ = each_buf!(&out, |v| v.len());
     Ok(out)
 }
 
@@ -163,7 +212,10 @@ pub(crate) fn write(w: &mut dyn Write, v: &Volume) -> Result<()> {
         VoxelType::F32 => "<f4",
         VoxelType::F64 => "<f8",
     };
-    let mut h = format!("{{'descr': '{d}', 'fortran_order': False, 'shape': ({}, {}, {}), }}", g.dims[2], g.dims[1], g.dims[0]);
+    let mut h = format!(
+        "{{'descr': '{d}', 'fortran_order': False, 'shape': ({}, {}, {}), }}",
+        g.dims[2], g.dims[1], g.dims[0]
+    );
     // pad so that the data start on a 64-byte boundary, as numpy does
     while (10 + h.len() + 1) % 64 != 0 {
         h.push(' ');

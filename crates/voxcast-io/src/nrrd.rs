@@ -23,15 +23,33 @@ fn scalar(t: &str, path: &Path) -> Result<Scalar> {
     Ok(match t.trim() {
         "signed char" | "int8" | "int8_t" => Scalar::I8,
         "uchar" | "unsigned char" | "uint8" | "uint8_t" => Scalar::U8,
-        "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => Scalar::I16,
+        "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => {
+            Scalar::I16
+        }
         "ushort" | "unsigned short" | "unsigned short int" | "uint16" | "uint16_t" => Scalar::U16,
         "int" | "signed int" | "int32" | "int32_t" => Scalar::I32,
         "uint" | "unsigned int" | "uint32" | "uint32_t" => Scalar::U32,
-        "longlong" | "long long" | "long long int" | "signed long long" | "signed long long int" | "int64" | "int64_t" => Scalar::I64,
-        "ulonglong" | "unsigned long long" | "unsigned long long int" | "uint64" | "uint64_t" => Scalar::U64,
+        "longlong"
+        | "long long"
+        | "long long int"
+        | "signed long long"
+        | "signed long long int"
+        | "int64"
+        | "int64_t" => Scalar::I64,
+        "ulonglong" | "unsigned long long" | "unsigned long long int" | "uint64" | "uint64_t" => {
+            Scalar::U64
+        }
         "float" => Scalar::F32,
         "double" => Scalar::F64,
-        other => return Err(Error::file(path, format!("type: '{}' is not a scalar type voxcast reads", other.chars().take(40).collect::<String>()))),
+        other => {
+            return Err(Error::file(
+                path,
+                format!(
+                    "type: '{}' is not a scalar type voxcast reads",
+                    other.chars().take(40).collect::<String>()
+                ),
+            ))
+        }
     })
 }
 
@@ -45,13 +63,30 @@ fn vectors(s: &str, path: &Path) -> Result<Vec<Option<[f64; 3]>>> {
             rest = r.trim_start();
             continue;
         }
-        let inner = rest.strip_prefix('(').and_then(|r| r.find(')').map(|e| (&r[..e], &r[e + 1..])));
+        let inner = rest
+            .strip_prefix('(')
+            .and_then(|r| r.find(')').map(|e| (&r[..e], &r[e + 1..])));
         let Some((v, r)) = inner else {
-            return Err(Error::file(path, format!("space directions: cannot parse '{}'", s.chars().take(80).collect::<String>())));
+            return Err(Error::file(
+                path,
+                format!(
+                    "space directions: cannot parse '{}'",
+                    s.chars().take(80).collect::<String>()
+                ),
+            ));
         };
-        let c: Vec<f64> = v.split(',').map(|t| geom::num(t, path, "space directions")).collect::<Result<_>>()?;
+        let c: Vec<f64> = v
+            .split(',')
+            .map(|t| geom::num(t, path, "space directions"))
+            .collect::<Result<_>>()?;
         if c.len() != 3 {
-            return Err(Error::file(path, format!("space directions: vector ({v}) has {} components, 3 expected", c.len())));
+            return Err(Error::file(
+                path,
+                format!(
+                    "space directions: vector ({v}) has {} components, 3 expected",
+                    c.len()
+                ),
+            ));
         }
         out.push(Some([c[0], c[1], c[2]]));
         rest = r.trim_start();
@@ -67,7 +102,15 @@ fn space_to_lps(space: &str, path: &Path) -> Result<([f64; 3], bool)> {
         "left-anterior-superior" | "las" => ([1.0, -1.0, 1.0], true),
         "right-posterior-superior" | "rps" => ([-1.0, 1.0, 1.0], true),
         "scanner-xyz" | "3d-right-handed" | "3d-left-handed" => ([1.0, 1.0, 1.0], false),
-        other => return Err(Error::file(path, format!("space: '{}' is not a 3-D space voxcast knows", other.chars().take(40).collect::<String>()))),
+        other => {
+            return Err(Error::file(
+                path,
+                format!(
+                    "space: '{}' is not a 3-D space voxcast knows",
+                    other.chars().take(40).collect::<String>()
+                ),
+            ))
+        }
     })
 }
 
@@ -83,7 +126,10 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let mut data_offset = None;
     let mut first = true;
     while pos < head.len() {
-        let end = head[pos..].iter().position(|&b| b == b'\n').map(|e| pos + e);
+        let end = head[pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map(|e| pos + e);
         let line_end = end.unwrap_or(head.len());
         let line = String::from_utf8_lossy(&head[pos..line_end]);
         let line = line.trim_end_matches('\r');
@@ -102,28 +148,49 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         if let Some((k, v)) = line.split_once(": ") {
             fields.push((k.trim().to_lowercase(), v.trim().to_string()));
         } else {
-            return Err(Error::file(path, format!("header line '{}' is not 'field: value'", line.chars().take(60).collect::<String>())));
+            return Err(Error::file(
+                path,
+                format!(
+                    "header line '{}' is not 'field: value'",
+                    line.chars().take(60).collect::<String>()
+                ),
+            ));
         }
         if end.is_none() {
             break;
         }
     }
     let get = |k: &str| fields.iter().find(|(f, _)| f == k).map(|(_, v)| v.as_str());
-    let need = |k: &str| get(k).ok_or_else(|| Error::file(path, format!("{k}: required field missing")));
+    let need =
+        |k: &str| get(k).ok_or_else(|| Error::file(path, format!("{k}: required field missing")));
 
     let sc = scalar(need("type")?, path)?;
     let dim = geom::size(need("dimension")?, path, "dimension")?;
-    let sizes: Vec<usize> = need("sizes")?.split_whitespace().map(|s| geom::size(s, path, "sizes")).collect::<Result<_>>()?;
+    let sizes: Vec<usize> = need("sizes")?
+        .split_whitespace()
+        .map(|s| geom::size(s, path, "sizes"))
+        .collect::<Result<_>>()?;
     if sizes.len() != dim {
-        return Err(Error::file(path, format!("sizes: {} sizes for dimension {dim}", sizes.len())));
+        return Err(Error::file(
+            path,
+            format!("sizes: {} sizes for dimension {dim}", sizes.len()),
+        ));
     }
-    let kinds: Vec<String> = get("kinds").map(|k| k.split_whitespace().map(|s| s.to_lowercase()).collect()).unwrap_or_default();
-    let dirs = get("space directions").map(|s| vectors(s, path)).transpose()?;
+    let kinds: Vec<String> = get("kinds")
+        .map(|k| k.split_whitespace().map(|s| s.to_lowercase()).collect())
+        .unwrap_or_default();
+    let dirs = get("space directions")
+        .map(|s| vectors(s, path))
+        .transpose()?;
     // Find the spatial axes: drop a leading non-spatial axis of size 1, refuse one larger.
     let mut axes: Vec<usize> = (0..dim).collect();
     let non_spatial = |a: usize| {
-        let kind_ns = kinds.get(a).is_some_and(|k| !matches!(k.as_str(), "domain" | "space" | "time" | "???" | "none"));
-        let dir_ns = dirs.as_ref().is_some_and(|d| d.get(a).is_some_and(|v| v.is_none()));
+        let kind_ns = kinds
+            .get(a)
+            .is_some_and(|k| !matches!(k.as_str(), "domain" | "space" | "time" | "???" | "none"));
+        let dir_ns = dirs
+            .as_ref()
+            .is_some_and(|d| d.get(a).is_some_and(|v| v.is_none()));
         kind_ns || dir_ns
     };
     if dim >= 1 && non_spatial(0) {
@@ -140,7 +207,13 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         axes.remove(0);
     }
     if axes.is_empty() || axes.len() > 3 {
-        return Err(Error::file(path, format!("dimension: {dim} axes ({} spatial); voxcast reads 2-D and 3-D images", axes.len())));
+        return Err(Error::file(
+            path,
+            format!(
+                "dimension: {dim} axes ({} spatial); voxcast reads 2-D and 3-D images",
+                axes.len()
+            ),
+        ));
     }
     let count = decode::voxel_count(&sizes, path, "sizes")?;
     let mut dims = [1usize; 3];
@@ -159,37 +232,66 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let mut origin = [0.0; 3];
     if let Some(d) = &dirs {
         if d.len() != dim {
-            return Err(Error::file(path, format!("space directions: {} entries for dimension {dim}", d.len())));
+            return Err(Error::file(
+                path,
+                format!("space directions: {} entries for dimension {dim}", d.len()),
+            ));
         }
         for (n, &a) in axes.iter().enumerate() {
-            let v = d[a].ok_or_else(|| Error::file(path, format!("space directions: spatial axis {a} is 'none'")))?;
+            let v = d[a].ok_or_else(|| {
+                Error::file(
+                    path,
+                    format!("space directions: spatial axis {a} is 'none'"),
+                )
+            })?;
             axis_vecs[n] = [v[0] * flip[0], v[1] * flip[1], v[2] * flip[2]];
         }
         if axes.len() == 2 {
             // a 2-D image in 3-D space: the slice normal, unit length, for the missing axis
             let (u, v) = (axis_vecs[0], axis_vecs[1]);
-            let c = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+            let c = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
             let n = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-            axis_vecs[2] = if n > 0.0 { [c[0] / n, c[1] / n, c[2] / n] } else { [0.0, 0.0, 1.0] };
+            axis_vecs[2] = if n > 0.0 {
+                [c[0] / n, c[1] / n, c[2] / n]
+            } else {
+                [0.0, 0.0, 1.0]
+            };
         }
         oriented = anatomical;
     } else if let Some(sp) = get("spacings") {
         let parts: Vec<&str> = sp.split_whitespace().collect();
         for (n, &a) in axes.iter().enumerate() {
-            let s = parts.get(a).map_or(Ok(1.0), |t| if *t == "nan" || *t == "NaN" { Ok(1.0) } else { geom::num(t, path, "spacings") })?;
+            let s = parts.get(a).map_or(Ok(1.0), |t| {
+                if *t == "nan" || *t == "NaN" {
+                    Ok(1.0)
+                } else {
+                    geom::num(t, path, "spacings")
+                }
+            })?;
             axis_vecs[n][n] = s.abs();
         }
     }
     if let Some(o) = get("space origin") {
         let inner = o.trim().trim_start_matches('(').trim_end_matches(')');
-        let c: Vec<f64> = inner.split(',').map(|t| geom::num(t, path, "space origin")).collect::<Result<_>>()?;
+        let c: Vec<f64> = inner
+            .split(',')
+            .map(|t| geom::num(t, path, "space origin"))
+            .collect::<Result<_>>()?;
         if c.len() != 3 {
-            return Err(Error::file(path, format!("space origin: {} components, 3 expected", c.len())));
+            return Err(Error::file(
+                path,
+                format!("space origin: {} components, 3 expected", c.len()),
+            ));
         }
         origin = [c[0] * flip[0], c[1] * flip[1], c[2] * flip[2]];
     }
     if get("space").is_some() && dirs.is_none() {
-        warnings.push("space given without space directions: identity orientation assumed".to_string());
+        warnings
+            .push("space given without space directions: identity orientation assumed".to_string());
     }
     let grid = geom::grid_from_axes(dims, axis_vecs, origin, path, "space directions")?;
 
@@ -197,9 +299,17 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let endian = match get("endian") {
         Some("big") => Endian::Big,
         Some("little") | None => Endian::Little,
-        Some(e) => return Err(Error::file(path, format!("endian: '{e}' is neither little nor big"))),
+        Some(e) => {
+            return Err(Error::file(
+                path,
+                format!("endian: '{e}' is neither little nor big"),
+            ))
+        }
     };
-    if get("endian").is_none() && sc.size() > 1 && get("encoding").is_some_and(|e| e != "ascii" && e != "text" && e != "txt") {
+    if get("endian").is_none()
+        && sc.size() > 1
+        && get("encoding").is_some_and(|e| e != "ascii" && e != "text" && e != "txt")
+    {
         return Err(Error::file(path, "endian: required for multi-byte types"));
     }
     let codec = match need("encoding")? {
@@ -207,7 +317,15 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         "gzip" | "gz" => Codec::Gzip,
         "bzip2" | "bz2" => Codec::Bzip2,
         "ascii" | "text" | "txt" => Codec::Ascii,
-        e => return Err(Error::file(path, format!("encoding: '{}' is not supported (raw, gzip, bzip2, ascii)", e.chars().take(40).collect::<String>()))),
+        e => {
+            return Err(Error::file(
+                path,
+                format!(
+                    "encoding: '{}' is not supported (raw, gzip, bzip2, ascii)",
+                    e.chars().take(40).collect::<String>()
+                ),
+            ))
+        }
     };
     let data_file = get("data file").or_else(|| get("datafile"));
     let (data_path, mut offset): (PathBuf, u64) = match data_file {
@@ -216,11 +334,20 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
                 return Err(Error::file(path, "data file: lists and patterns of data files are not supported; use one data file"));
             }
             let p = Path::new(df);
-            let p = if p.is_absolute() { p.to_path_buf() } else { path.parent().unwrap_or(Path::new(".")).join(p) };
+            let p = if p.is_absolute() {
+                p.to_path_buf()
+            } else {
+                path.parent().unwrap_or(Path::new(".")).join(p)
+            };
             (p, 0)
         }
         None => {
-            let off = data_offset.ok_or_else(|| Error::file(path, "no blank line ends the header and no data file is named"))?;
+            let off = data_offset.ok_or_else(|| {
+                Error::file(
+                    path,
+                    "no blank line ends the header and no data file is named",
+                )
+            })?;
             (path.to_path_buf(), off)
         }
     };
@@ -229,26 +356,53 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         let chunk = decode::read_head(&data_path, MAX_HEADER + offset as usize)?;
         let mut p = offset as usize;
         for _ in 0..line_skip {
-            let nl = chunk.get(p..).and_then(|c| c.iter().position(|&b| b == b'\n'));
-            p += nl.ok_or_else(|| Error::file(path, format!("line skip: fewer than {line_skip} lines in the data file")))? + 1;
+            let nl = chunk
+                .get(p..)
+                .and_then(|c| c.iter().position(|&b| b == b'\n'));
+            p += nl.ok_or_else(|| {
+                Error::file(
+                    path,
+                    format!("line skip: fewer than {line_skip} lines in the data file"),
+                )
+            })? + 1;
         }
         offset = p as u64;
     }
     match get("byte skip").map(str::trim) {
         Some("-1") => {
             if codec != Codec::Raw {
-                return Err(Error::file(path, "byte skip: -1 is allowed only with raw encoding"));
+                return Err(Error::file(
+                    path,
+                    "byte skip: -1 is allowed only with raw encoding",
+                ));
             }
-            let len = std::fs::metadata(&data_path).map_err(|e| Error::io(&data_path, e))?.len();
+            let len = std::fs::metadata(&data_path)
+                .map_err(|e| Error::io(&data_path, e))?
+                .len();
             let bytes = (count as u64).saturating_mul(sc.size() as u64);
             offset = len.checked_sub(bytes).ok_or_else(|| {
-                Error::file(&data_path, format!("sizes: {count} voxels of {} need {bytes} bytes, the data file has {len}", sc.name()))
+                Error::file(
+                    &data_path,
+                    format!(
+                        "sizes: {count} voxels of {} need {bytes} bytes, the data file has {len}",
+                        sc.name()
+                    ),
+                )
             })?;
         }
         Some(s) => offset = offset.saturating_add(geom::size(s, path, "byte skip")? as u64),
         None => {}
     }
-    let p = Payload { path: &data_path, offset, codec, scalar: sc, endian, count, field: "sizes", mmap: opts.memory_map };
+    let p = Payload {
+        path: &data_path,
+        offset,
+        codec,
+        scalar: sc,
+        endian,
+        count,
+        field: "sizes",
+        mmap: opts.memory_map,
+    };
     let data = decode::load_data(&p, &mut warnings)?;
     let volume = crate::make_volume(grid, data, path)?;
     Ok(Loaded::plain(volume, oriented, sc.name(), warnings))
@@ -271,7 +425,10 @@ fn type_name(t: VoxelType) -> &'static str {
 pub(crate) fn write(w: &mut dyn Write, v: &Volume, gzip: bool) -> Result<()> {
     let g = v.grid();
     let mut h = String::from("NRRD0004\n# written by voxcast\n");
-    h += &format!("type: {}\ndimension: 3\nspace: left-posterior-superior\n", type_name(v.data().voxel_type()));
+    h += &format!(
+        "type: {}\ndimension: 3\nspace: left-posterior-superior\n",
+        type_name(v.data().voxel_type())
+    );
     h += &format!("sizes: {} {} {}\n", g.dims[0], g.dims[1], g.dims[2]);
     let vec = |a: usize| {
         let d = g.direction[a];
@@ -281,7 +438,10 @@ pub(crate) fn write(w: &mut dyn Write, v: &Volume, gzip: bool) -> Result<()> {
     h += &format!("space directions: {} {} {}\n", vec(0), vec(1), vec(2));
     h += "kinds: domain domain domain\nendian: little\n";
     h += &format!("encoding: {}\n", if gzip { "gzip" } else { "raw" });
-    h += &format!("space origin: ({:?},{:?},{:?})\n\n", g.origin[0], g.origin[1], g.origin[2]);
+    h += &format!(
+        "space origin: ({:?},{:?},{:?})\n\n",
+        g.origin[0], g.origin[1], g.origin[2]
+    );
     w.write_all(h.as_bytes()).map_err(werr)?;
     let bytes = le_bytes(v);
     if gzip {

@@ -34,7 +34,11 @@ fn map<T: Voxel, U: Copy + Send + Sync + 'static>(v: &[T], f: impl Fn(f64) -> U 
 /// Applies `slope`/`intercept` to the data. Returns the data unchanged (and `None`) for the
 /// identity, or when slope is 0 or not finite (both formats define that as "no scaling").
 pub fn apply(data: VoxelData, slope: f64, intercept: f64) -> (VoxelData, Option<Rescale>) {
-    if !slope.is_finite() || slope == 0.0 || !intercept.is_finite() || (slope == 1.0 && intercept == 0.0) {
+    if !slope.is_finite()
+        || slope == 0.0
+        || !intercept.is_finite()
+        || (slope == 1.0 && intercept == 0.0)
+    {
         return (data, None);
     }
     let stored = data.voxel_type();
@@ -73,7 +77,15 @@ pub fn apply(data: VoxelData, slope: f64, intercept: f64) -> (VoxelData, Option<
         VoxelType::F32 => Voxels::from_vec(map(v, |x| f(x) as f32)).into_voxel_data(),
         VoxelType::F64 => Voxels::from_vec(map(v, f)).into_voxel_data(),
     });
-    (out, Some(Rescale { slope, intercept, stored, result: target }))
+    (
+        out,
+        Some(Rescale {
+            slope,
+            intercept,
+            stored,
+            result: target,
+        }),
+    )
 }
 
 #[cfg(test)]

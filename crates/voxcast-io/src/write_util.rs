@@ -8,10 +8,15 @@ use voxcast::{Error, Result};
 
 /// Refuses `path` when it is (after resolving links and `..`) one of `inputs`.
 pub(crate) fn refuse_inputs(path: &Path, inputs: &[PathBuf]) -> Result<()> {
-    let Ok(target) = std::fs::canonicalize(path) else { return Ok(()) }; // does not exist yet
+    let Ok(target) = std::fs::canonicalize(path) else {
+        return Ok(());
+    }; // does not exist yet
     for i in inputs {
         if std::fs::canonicalize(i).is_ok_and(|c| c == target) {
-            return Err(Error::file(path, "refusing to overwrite an input file; choose another output path"));
+            return Err(Error::file(
+                path,
+                "refusing to overwrite an input file; choose another output path",
+            ));
         }
     }
     Ok(())
@@ -26,7 +31,9 @@ pub(crate) fn atomic(path: &Path, f: impl FnOnce(&mut dyn Write) -> Result<()>) 
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let name = path.file_name().ok_or_else(|| Error::file(path, "not a file name"))?;
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::file(path, "not a file name"))?;
     let tmp = dir.join(format!(
         ".{}.tmp-{}-{}",
         name.to_string_lossy(),
@@ -37,7 +44,9 @@ pub(crate) fn atomic(path: &Path, f: impl FnOnce(&mut dyn Write) -> Result<()>) 
         let file = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
         let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
         f(&mut w)?;
-        let file = w.into_inner().map_err(|e| Error::io(&tmp, e.into_error()))?;
+        let file = w
+            .into_inner()
+            .map_err(|e| Error::io(&tmp, e.into_error()))?;
         file.sync_all().map_err(|e| Error::io(&tmp, e))?;
         std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
     })();

@@ -1,0 +1,354 @@
+//! Small test files of every format, built byte by byte (not with voxcast's writers, so that
+//! reading them tests the readers against the formats' specifications).
+#![allow(dead_code)]
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The value at grid point (i, j, k) in every fixture: distinct, exact in 16-bit types.
+pub fn value(i: usize, j: usize, k: usize) -> i64 {
+    (i + 10 * j + 100 * k) as i64
+}
+
+pub const DIMS: [usize; 3] = [4, 3, 2];
+
+/// The fixture values, x fastest.
+pub fn values(dims: [usize; 3]) -> Vec<i64> {
+    let mut v = Vec::new();
+    for k in 0..dims[2] {
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                v.push(value(i, j, k));
+            }
+        }
+    }
+    v
+}
+
+pub fn i16_le(v: &[i64]) -> Vec<u8> {
+    v.iter().flat_map(|&x| (x as i16).to_le_bytes()).collect()
+}
+pub fn i16_be(v: &[i64]) -> Vec<u8> {
+    v.iter().flat_map(|&x| (x as i16).to_be_bytes()).collect()
+}
+pub fn f32_le(v: &[i64]) -> Vec<u8> {
+    v.iter().flat_map(|&x| (x as f32).to_le_bytes()).collect()
+}
+
+pub fn gzip(b: &[u8]) -> Vec<u8> {
+    let mut z = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    z.write_all(b).unwrap();
+    z.finish().unwrap()
+}
+pub fn zlib(b: &[u8]) -> Vec<u8> {
+    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+    z.write_all(b).unwrap();
+    z.finish().unwrap()
+}
+pub fn bzip2(b: &[u8]) -> Vec<u8> {
+    let mut z = bzip2::write::BzEncoder::new(Vec::new(), bzip2::Compression::default());
+    z.write_all(b).unwrap();
+    z.finish().unwrap()
+}
+
+/// A fresh empty directory under the system temp dir.
+pub fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("voxcast-io-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// NRRD: LPS, a negative first axis, origin (10, 20, 30), spacing (0.5, 0.75, 2).
+pub fn nrrd(encoding: &str, big: bool) -> Vec<u8> {
+    let v = values(DIMS);
+    let data = if encoding == "ascii" {
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
+            .into_bytes()
+    } else {
+        let raw = if big { i16_be(&v) } else { i16_le(&v) };
+        match encoding {
+            "gzip" => gzip(&raw),
+            "bzip2" => bzip2(&raw),
+            _ => raw,
+        }
+    };
+    let mut h = format!(
+        "NRRD0004\n# test\ntype: short\ndimension: 3\nspace: left-posterior-superior\nsizes: 4 3 2\n\
+         space directions: (-0.5,0,0) (0,0.75,0) (0,0,2)\nkinds: domain domain domain\nendian: {}\n\
+         encoding: {encoding}\nspace origin: (10,20,30)\nkey:=value\n\n",
+        if big { "big" } else { "little" }
+    )
+    .into_bytes();
+    h.extend(data);
+    h
+}
+
+/// NIfTI-1 single file: int16, sform with RAS spacing (2, 3, 4), origin RAS (-1, -2, -3),
+/// scl_slope 2, scl_inter -5, big- or little-endian.
+pub fn nifti(big: bool) -> Vec<u8> {
+    let mut h = vec![0u8; 352];
+    let w16 = |h: &mut Vec<u8>, o: usize, x: i16| {
+        h[o..o + 2].copy_from_slice(&if big {
+            x.to_be_bytes()
+        } else {
+            x.to_le_bytes()
+        })
+    };
+    let w32 = |h: &mut Vec<u8>, o: usize, x: i32| {
+        h[o..o + 4].copy_from_slice(&if big {
+            x.to_be_bytes()
+        } else {
+            x.to_le_bytes()
+        })
+    };
+    let wf = |h: &mut Vec<u8>, o: usize, x: f32| {
+        h[o..o + 4].copy_from_slice(&if big {
+            x.to_be_bytes()
+        } else {
+            x.to_le_bytes()
+        })
+    };
+    w32(&mut h, 0, 348);
+    for (i, d) in [3i16, 4, 3, 2, 1, 1, 1, 1].iter().enumerate() {
+        w16(&mut h, 40 + 2 * i, *d);
+    }
+    w16(&mut h, 70, 4);
+    w16(&mut h, 72, 16);
+    for (i, p) in [1f32, 2., 3., 4., 1., 1., 1., 1.].iter().enumerate() {
+        wf(&mut h, 76 + 4 * i, *p);
+    }
+    wf(&mut h, 108, 352.0);
+    wf(&mut h, 112, 2.0);
+    wf(&mut h, 116, -5.0);
+    w16(&mut h, 254, 1);
+    let srow = [[2f32, 0., 0., -1.], [0., 3., 0., -2.], [0., 0., 4., -3.]];
+    for (r, row) in srow.iter().enumerate() {
+        for (c, x) in row.iter().enumerate() {
+            wf(&mut h, 280 + 16 * r + 4 * c, *x);
+        }
+    }
+    h[344..348].copy_from_slice(b"n+1\0");
+    let v = values(DIMS);
+    h.extend(if big { i16_be(&v) } else { i16_le(&v) });
+    h
+}
+
+/// `.npy` of shape (2, 3, 4) = [z, y, x], C or Fortran order, `<i2`.
+pub fn npy(fortran: bool) -> Vec<u8> {
+    let mut h = format!(
+        "{{'descr': '<i2', 'fortran_order': {}, 'shape': (2, 3, 4), }}",
+        if fortran { "True" } else { "False" }
+    );
+    while (10 + h.len() + 1) % 64 != 0 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+    b.extend((h.len() as u16).to_le_bytes());
+    b.extend(h.as_bytes());
+    let mut vals = Vec::new();
+    if fortran {
+        for i in 0..4 {
+            for j in 0..3 {
+                for k in 0..2 {
+                    vals.push(value(i, j, k)); // a[k, j, i] with k fastest
+                }
+            }
+        }
+    } else {
+        vals = values(DIMS);
+    }
+    b.extend(i16_le(&vals));
+    b
+}
+
+/// MetaImage `.mha` with a rotation (axis i along +y, j along −x), raw or zlib.
+pub fn mha(compressed: bool) -> Vec<u8> {
+    let raw = i16_le(&values(DIMS));
+    let data = if compressed { zlib(&raw) } else { raw };
+    let mut h = format!(
+        "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = {}\n{}\
+         TransformMatrix = 0 1 0 -1 0 0 0 0 1\nOffset = 5 6 7\nElementSpacing = 1 2 3\nDimSize = 4 3 2\n\
+         ElementType = MET_SHORT\nElementDataFile = LOCAL\n",
+        if compressed { "True" } else { "False" },
+        if compressed { format!("CompressedDataSize = {}\n", data.len()) } else { String::new() }
+    )
+    .into_bytes();
+    h.extend(data);
+    h
+}
+
+/// VTK XML image data: `kind` is ascii, binary, binary-zlib, appended or appended-zlib;
+/// Int64 values (the geology file's type), UInt64 headers.
+pub fn vti(kind: &str) -> Vec<u8> {
+    use base64::Engine;
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let v = values(DIMS);
+    let raw: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let zl = kind.ends_with("zlib");
+    let block = |raw: &[u8]| -> (Vec<u8>, Vec<u8>) {
+        if zl {
+            let c = zlib(raw);
+            let mut h = Vec::new();
+            for w in [1u64, raw.len() as u64, raw.len() as u64, c.len() as u64] {
+                h.extend(w.to_le_bytes());
+            }
+            (h, c)
+        } else {
+            ((raw.len() as u64).to_le_bytes().to_vec(), raw.to_vec())
+        }
+    };
+    let comp = if zl {
+        " compressor=\"vtkZLibDataCompressor\""
+    } else {
+        ""
+    };
+    let (fmt, inline, appended) = match kind {
+        "ascii" => (
+            "ascii",
+            v.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(" "),
+            None,
+        ),
+        k if k.starts_with("binary") => {
+            let (h, d) = block(&raw);
+            (
+                "binary",
+                format!("{}{}", b64.encode(h), b64.encode(d)),
+                None,
+            )
+        }
+        _ => {
+            let (h, d) = block(&raw);
+            let mut a = h;
+            a.extend(d);
+            ("appended", String::new(), Some(a))
+        }
+    };
+    let mut s = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\"{comp}>\n\
+         <ImageData WholeExtent=\"0 3 0 2 0 1\" Origin=\"1 2 3\" Spacing=\"0.5 0.25 2\">\n<Piece Extent=\"0 3 0 2 0 1\">\n\
+         <PointData Scalars=\"values\">\n<DataArray type=\"Int64\" Name=\"values\" format=\"{fmt}\" offset=\"0\">{inline}</DataArray>\n\
+         </PointData>\n<CellData>\n</CellData>\n</Piece>\n</ImageData>\n"
+    )
+    .into_bytes();
+    if let Some(a) = appended {
+        s.extend(b"<AppendedData encoding=\"raw\">\n_");
+        s.extend(a);
+        s.extend(b"\n</AppendedData>\n");
+    }
+    s.extend(b"</VTKFile>\n");
+    s
+}
+
+/// Legacy VTK structured points, binary (big-endian) float or ASCII.
+pub fn vtk_legacy(binary: bool) -> Vec<u8> {
+    let v = values(DIMS);
+    let mut s = format!(
+        "# vtk DataFile Version 3.0\ntest\n{}\nDATASET STRUCTURED_POINTS\nDIMENSIONS 4 3 2\nSPACING 1 2 3\nORIGIN -1 -2 -3\n\
+         POINT_DATA 24\nSCALARS values float 1\nLOOKUP_TABLE default\n",
+        if binary { "BINARY" } else { "ASCII" }
+    )
+    .into_bytes();
+    if binary {
+        s.extend(v.iter().flat_map(|&x| (x as f32).to_be_bytes()));
+    } else {
+        s.extend(
+            v.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join("\n")
+                .into_bytes(),
+        );
+    }
+    s
+}
+
+/// MRC2014 map: file columns = Y, rows = X, sections = Z (mapc 2, mapr 1, maps 3), float32,
+/// voxel size (0.5, 1.5, 2) Å, nxstart (cols) 1, nystart (rows) 2, nzstart 3, an extended
+/// header of 80 bytes.
+pub fn mrc() -> Vec<u8> {
+    let mut h = vec![0u8; 1024];
+    let wi =
+        |h: &mut Vec<u8>, w: usize, x: i32| h[4 * w..4 * w + 4].copy_from_slice(&x.to_le_bytes());
+    let wf =
+        |h: &mut Vec<u8>, w: usize, x: f32| h[4 * w..4 * w + 4].copy_from_slice(&x.to_le_bytes());
+    // world X has 4 points, Y 3, Z 2; columns run along Y
+    wi(&mut h, 0, 3);
+    wi(&mut h, 1, 4);
+    wi(&mut h, 2, 2);
+    wi(&mut h, 3, 2);
+    wi(&mut h, 4, 1);
+    wi(&mut h, 5, 2);
+    wi(&mut h, 6, 3);
+    wi(&mut h, 7, 4);
+    wi(&mut h, 8, 3);
+    wi(&mut h, 9, 2);
+    wf(&mut h, 10, 2.0);
+    wf(&mut h, 11, 4.5);
+    wf(&mut h, 12, 4.0);
+    for w in 13..16 {
+        wf(&mut h, w, 90.0);
+    }
+    wi(&mut h, 16, 2);
+    wi(&mut h, 17, 1);
+    wi(&mut h, 18, 3);
+    wi(&mut h, 23, 80);
+    h[208..212].copy_from_slice(b"MAP ");
+    h[212] = 0x44;
+    h[213] = 0x44;
+    h.extend(vec![0u8; 80]);
+    let mut vals = Vec::new();
+    for k in 0..2 {
+        for i in 0..4 {
+            for j in 0..3 {
+                vals.push(value(i, j, k)); // columns (Y) fastest, then rows (X)
+            }
+        }
+    }
+    h.extend(f32_le(&vals));
+    h
+}
+
+pub fn save(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+/// Every fixture: (file name, bytes).
+pub fn all() -> Vec<(String, Vec<u8>)> {
+    let mut v = vec![
+        ("raw.nrrd".to_string(), nrrd("raw", false)),
+        ("big.nrrd".into(), nrrd("raw", true)),
+        ("gz.nrrd".into(), nrrd("gzip", false)),
+        ("bz.nrrd".into(), nrrd("bzip2", true)),
+        ("ascii.nrrd".into(), nrrd("ascii", false)),
+        ("le.nii".into(), nifti(false)),
+        ("be.nii".into(), nifti(true)),
+        ("gz.nii.gz".into(), gzip(&nifti(false))),
+        ("c.npy".into(), npy(false)),
+        ("f.npy".into(), npy(true)),
+        ("raw.mha".into(), mha(false)),
+        ("zlib.mha".into(), mha(true)),
+        ("bin.vtk".into(), vtk_legacy(true)),
+        ("ascii.vtk".into(), vtk_legacy(false)),
+        ("map.mrc".into(), mrc()),
+    ];
+    for k in [
+        "ascii",
+        "binary",
+        "binary-zlib",
+        "appended",
+        "appended-zlib",
+    ] {
+        v.push((format!("{k}.vti"), vti(k)));
+    }
+    v
+}

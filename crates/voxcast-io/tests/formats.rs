@@ -1,0 +1,449 @@
+//! Every reader on hand-built files: dims, type, values, spacing, origin and direction; the
+//! writers round-trip; hostile sizes are refused before allocation.
+
+mod common;
+
+use std::path::Path;
+
+use common::*;
+use voxcast::{Grid, VoxelType};
+use voxcast_io::{read, write, Endian, Format, RawOptions, ReadOptions, WriteOptions};
+
+fn check_values(v: &voxcast::Volume, scale: f64, offset: f64) {
+    let g = v.grid();
+    assert_eq!(g.dims, DIMS);
+    for k in 0..DIMS[2] {
+        for j in 0..DIMS[1] {
+            for i in 0..DIMS[0] {
+                let got = v.data().get_f32(g.index(i, j, k)) as f64;
+                assert_eq!(
+                    got,
+                    value(i, j, k) as f64 * scale + offset,
+                    "voxel ({i},{j},{k})"
+                );
+            }
+        }
+    }
+}
+
+fn close(a: [f64; 3], b: [f64; 3]) -> bool {
+    (0..3).all(|i| (a[i] - b[i]).abs() < 1e-6)
+}
+
+fn open(dir: &Path, name: &str, bytes: &[u8]) -> voxcast_io::VolumeFile {
+    let p = save(dir, name, bytes);
+    read(&p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+#[test]
+fn nrrd_all_encodings_and_endians() {
+    let d = tmpdir("nrrd");
+    for (name, enc, big) in [
+        ("a.nrrd", "raw", false),
+        ("b.nrrd", "raw", true),
+        ("c.nrrd", "gzip", false),
+        ("d.nrrd", "bzip2", true),
+        ("e.nrrd", "ascii", false),
+    ] {
+        let f = open(&d, name, &nrrd(enc, big));
+        assert_eq!(f.format, Format::Nrrd);
+        assert_eq!(f.volume.data().voxel_type(), VoxelType::I16, "{name}");
+        check_values(&f.volume, 1.0, 0.0);
+        let g = f.volume.grid();
+        assert!(close(g.spacing, [0.5, 0.75, 2.0]), "{name} {:?}", g.spacing);
+        assert!(close(g.origin, [10.0, 20.0, 30.0]));
+        assert!(close(g.direction[0], [-1.0, 0.0, 0.0]));
+        assert!(f.oriented);
+        assert_eq!(f.orientation(), "RPS, axial");
+        assert_eq!(f.affine_lps()[0], [-0.5, 0.0, 0.0, 10.0]);
+    }
+}
+
+#[test]
+fn nrrd_detached_ras_and_vector_axis() {
+    let d = tmpdir("nhdr");
+    std::fs::write(d.join("data.raw"), i16_le(&values(DIMS))).unwrap();
+    let h = "NRRD0004\ntype: int16\ndimension: 3\nspace: RAS\nsizes: 4 3 2\nspace directions: (1,0,0) (0,1,0) (0,0,1)\nendian: little\nencoding: raw\nspace origin: (1,2,3)\ndata file: data.raw\n";
+    let f = open(&d, "x.nhdr", h.as_bytes());
+    check_values(&f.volume, 1.0, 0.0);
+    let g = f.volume.grid();
+    assert!(close(g.origin, [-1.0, -2.0, 3.0]));
+    assert_eq!(f.orientation(), "RAS, axial");
+    // a leading vector axis is refused with a message that says so
+    let h = "NRRD0004\ntype: float\ndimension: 4\nsizes: 3 4 3 2\nkinds: vector domain domain domain\nendian: little\nencoding: raw\n\n";
+    let p = save(&d, "v.nrrd", h.as_bytes());
+    let e = read(&p, &ReadOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("non-spatial") && e.contains("v.nrrd"), "{e}");
+}
+
+#[test]
+fn nifti_sform_rescale_endians_gzip() {
+    let d = tmpdir("nifti");
+    for (name, bytes) in [
+        ("le.nii", nifti(false)),
+        ("be.nii", nifti(true)),
+        ("gz.nii.gz", gzip(&nifti(false))),
+    ] {
+        let f = open(&d, name, &bytes);
+        assert_eq!(f.format, Format::Nifti1);
+        // integer slope 2, intercept -5 on int16 whose result fits: stays int16
+        assert_eq!(f.volume.data().voxel_type(), VoxelType::I16, "{name}");
+        check_values(&f.volume, 2.0, -5.0);
+        let r = f.rescale.expect("rescale applied");
+        assert_eq!((r.slope, r.intercept), (2.0, -5.0));
+        let g = f.volume.grid();
+        assert!(close(g.spacing, [2.0, 3.0, 4.0]));
+        // RAS (-1,-2,-3) is LPS (1,2,-3); the RAS +x axis points to patient left's opposite
+        assert!(close(g.origin, [1.0, 2.0, -3.0]), "{:?}", g.origin);
+        assert!(close(g.direction[0], [-1.0, 0.0, 0.0]));
+        assert!(close(g.direction[1], [0.0, -1.0, 0.0]));
+        assert_eq!(f.orientation(), "RAS, axial");
+    }
+}
+
+#[test]
+fn npy_c_and_fortran_agree() {
+    let d = tmpdir("npy");
+    for (name, fortran) in [("c.npy", false), ("f.npy", true)] {
+        let f = open(&d, name, &npy(fortran));
+        assert_eq!(f.volume.data().voxel_type(), VoxelType::I16);
+        check_values(&f.volume, 1.0, 0.0);
+        assert!(!f.oriented);
+    }
+    let p = save(&d, "s.npy", &npy(false));
+    let f = read(
+        &p,
+        &ReadOptions {
+            spacing: Some([0.5, 0.5, 3.0]),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(f.volume.grid().spacing, [0.5, 0.5, 3.0]);
+}
+
+#[test]
+fn metaimage_transform_matrix_raw_and_zlib() {
+    let d = tmpdir("mha");
+    for (name, c) in [("r.mha", false), ("z.mha", true)] {
+        let f = open(&d, name, &mha(c));
+        check_values(&f.volume, 1.0, 0.0);
+        let g = f.volume.grid();
+        // TransformMatrix lists axis i's direction first: i runs along +y (P), j along -x (R)
+        assert!(close(g.direction[0], [0.0, 1.0, 0.0]));
+        assert!(close(g.direction[1], [-1.0, 0.0, 0.0]));
+        assert!(close(g.spacing, [1.0, 2.0, 3.0]));
+        assert!(close(g.origin, [5.0, 6.0, 7.0]));
+        // index (1, 0, 0) is one step along +y from the origin (as SimpleITK computes it)
+        let a = f.affine_lps();
+        assert_eq!(
+            [a[0][0] + a[0][3], a[1][0] + a[1][3], a[2][0] + a[2][3]],
+            [5.0, 7.0, 7.0]
+        );
+        assert_eq!(f.orientation(), "PRS, axial");
+    }
+}
+
+#[test]
+fn vti_every_encoding_int64_to_int32() {
+    let d = tmpdir("vti");
+    for k in [
+        "ascii",
+        "binary",
+        "binary-zlib",
+        "appended",
+        "appended-zlib",
+    ] {
+        let f = open(&d, &format!("{k}.vti"), &vti(k));
+        assert_eq!(f.format, Format::VtkXml);
+        assert_eq!(f.stored_type, "int64");
+        assert_eq!(f.volume.data().voxel_type(), VoxelType::I32, "{k}");
+        check_values(&f.volume, 1.0, 0.0);
+        assert!(close(f.volume.grid().spacing, [0.5, 0.25, 2.0]));
+        assert!(close(f.volume.grid().origin, [1.0, 2.0, 3.0]));
+        assert!(f.warnings.iter().any(|w| w.contains("int32")));
+    }
+}
+
+#[test]
+fn vtk_legacy_binary_big_endian_and_ascii() {
+    let d = tmpdir("vtk");
+    for (name, b) in [("b.vtk", true), ("a.vtk", false)] {
+        let f = open(&d, name, &vtk_legacy(b));
+        assert_eq!(f.volume.data().voxel_type(), VoxelType::F32);
+        check_values(&f.volume, 1.0, 0.0);
+        assert!(close(f.volume.grid().origin, [-1.0, -2.0, -3.0]));
+        assert!(close(f.volume.grid().spacing, [1.0, 2.0, 3.0]));
+    }
+}
+
+#[test]
+fn mrc_axis_mapping_start_and_extended_header() {
+    let d = tmpdir("mrc");
+    let f = open(&d, "m.mrc", &mrc());
+    assert_eq!(f.format, Format::Mrc);
+    check_values(&f.volume, 1.0, 0.0);
+    let g = f.volume.grid();
+    assert!(close(g.spacing, [0.5, 1.5, 2.0]), "{:?}", g.spacing);
+    // nystart (rows = X) 2 × 0.5, nxstart (columns = Y) 1 × 1.5, nzstart 3 × 2
+    assert!(close(g.origin, [1.0, 1.5, 6.0]), "{:?}", g.origin);
+}
+
+#[test]
+fn raw_with_options_and_offset() {
+    let d = tmpdir("raw");
+    let mut b = vec![7u8; 16];
+    b.extend(i16_be(&values(DIMS)));
+    let p = save(&d, "x.bin", &b);
+    let opts = ReadOptions {
+        raw: Some(RawOptions {
+            dims: DIMS,
+            voxel_type: VoxelType::I16,
+            endian: Endian::Big,
+            header_offset: 16,
+        }),
+        spacing: Some([1.0, 1.0, 2.5]),
+        ..Default::default()
+    };
+    let f = read(&p, &opts).unwrap();
+    check_values(&f.volume, 1.0, 0.0);
+    assert_eq!(f.volume.grid().spacing[2], 2.5);
+    let mut short = opts.clone();
+    short.raw.as_mut().unwrap().dims = [4, 3, 3];
+    let e = read(&p, &short).unwrap_err().to_string();
+    assert!(
+        e.contains("raw dims") && e.contains("needs") || e.contains("need"),
+        "{e}"
+    );
+}
+
+#[test]
+fn tiff_multipage_and_png_folder() {
+    let d = tmpdir("tiff");
+    let p = d.join("stack.tif");
+    {
+        let mut t = tiff::encoder::TiffEncoder::new(std::fs::File::create(&p).unwrap()).unwrap();
+        for k in 0..DIMS[2] {
+            let page: Vec<u16> = (0..12).map(|n| value(n % 4, n / 4, k) as u16).collect();
+            t.write_image::<tiff::encoder::colortype::Gray16>(4, 3, &page)
+                .unwrap();
+        }
+    }
+    let f = read(&p, &ReadOptions::default()).unwrap();
+    assert_eq!(f.format, Format::Tiff);
+    assert_eq!(f.volume.data().voxel_type(), VoxelType::U16);
+    check_values(&f.volume, 1.0, 0.0);
+
+    let s = d.join("slices");
+    std::fs::create_dir_all(&s).unwrap();
+    // names sort wrongly as text (10 before 2): numeric order must win
+    let ks = [(0usize, "img_2.png"), (1, "img_10.png")];
+    for (k, name) in ks {
+        let w = std::io::BufWriter::new(std::fs::File::create(s.join(name)).unwrap());
+        let mut e = png::Encoder::new(w, 4, 3);
+        e.set_color(png::ColorType::Grayscale);
+        e.set_depth(png::BitDepth::Sixteen);
+        let mut wr = e.write_header().unwrap();
+        let px: Vec<u8> = (0..12)
+            .flat_map(|n| (value(n % 4, n / 4, k) as u16).to_be_bytes())
+            .collect();
+        wr.write_image_data(&px).unwrap();
+    }
+    let f = read(
+        &s,
+        &ReadOptions {
+            spacing: Some([0.1, 0.1, 0.5]),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(f.format, Format::SliceStack);
+    check_values(&f.volume, 1.0, 0.0);
+    assert_eq!(f.volume.grid().spacing, [0.1, 0.1, 0.5]);
+}
+
+fn oblique_volume(t: VoxelType) -> voxcast::Volume {
+    let (c, s) = (0.6f64, 0.8f64);
+    let grid = Grid {
+        dims: DIMS,
+        spacing: [0.5, 0.7, 1.25],
+        origin: [-3.0, 4.5, 12.0],
+        direction: [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, -1.0]],
+    };
+    let v = values(DIMS);
+    match t {
+        VoxelType::U8 => voxcast::Volume::from_vec(grid, v.iter().map(|&x| x as u8).collect()),
+        VoxelType::I16 => voxcast::Volume::from_vec(grid, v.iter().map(|&x| x as i16).collect()),
+        VoxelType::U16 => voxcast::Volume::from_vec(grid, v.iter().map(|&x| x as u16).collect()),
+        VoxelType::F32 => voxcast::Volume::from_vec(grid, v.iter().map(|&x| x as f32).collect()),
+        VoxelType::F64 => voxcast::Volume::from_vec(grid, v.iter().map(|&x| x as f64).collect()),
+        _ => voxcast::Volume::from_vec(grid, v.iter().map(|&x| x as i32).collect()),
+    }
+    .unwrap()
+}
+
+#[test]
+fn writers_round_trip_type_and_geometry() {
+    let d = tmpdir("write");
+    for t in [
+        VoxelType::U8,
+        VoxelType::I16,
+        VoxelType::U16,
+        VoxelType::I32,
+        VoxelType::F32,
+        VoxelType::F64,
+    ] {
+        let v = oblique_volume(t);
+        for (name, compress) in [
+            ("a.nrrd", false),
+            ("b.nrrd", true),
+            ("c.nii", false),
+            ("d.nii.gz", false),
+            ("e.npy", false),
+        ] {
+            let p = d.join(name);
+            write(
+                &p,
+                &v,
+                &WriteOptions {
+                    compress,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let f = read(&p, &ReadOptions::default()).unwrap();
+            assert_eq!(f.volume.data().voxel_type(), t, "{name} {t}");
+            check_values(&f.volume, 1.0, 0.0);
+            if name.ends_with(".npy") {
+                continue; // .npy carries no geometry
+            }
+            let (a, b) = (v.grid(), f.volume.grid());
+            let tol = if name.contains(".nii") { 1e-5 } else { 1e-12 }; // NIfTI-1 stores float32
+            for ax in 0..3 {
+                assert!(
+                    (a.spacing[ax] - b.spacing[ax]).abs() < tol,
+                    "{name} spacing"
+                );
+                assert!(
+                    (a.origin[ax] - b.origin[ax]).abs() < tol * 20.0,
+                    "{name} origin {:?} {:?}",
+                    a.origin,
+                    b.origin
+                );
+                for r in 0..3 {
+                    assert!(
+                        (a.direction[ax][r] - b.direction[ax][r]).abs() < tol,
+                        "{name} direction {:?} vs {:?}",
+                        a.direction,
+                        b.direction
+                    );
+                }
+            }
+        }
+    }
+    // the qform alone (sform_code cleared) gives the same geometry
+    let v = oblique_volume(VoxelType::I16);
+    let p = d.join("q.nii");
+    write(&p, &v, &WriteOptions::default()).unwrap();
+    let mut b = std::fs::read(&p).unwrap();
+    b[254..256].copy_from_slice(&0i16.to_le_bytes());
+    std::fs::write(&p, &b).unwrap();
+    let f = read(&p, &ReadOptions::default()).unwrap();
+    for ax in 0..3 {
+        for r in 0..3 {
+            assert!(
+                (v.grid().direction[ax][r] - f.volume.grid().direction[ax][r]).abs() < 1e-5,
+                "qform {:?}",
+                f.volume.grid().direction
+            );
+        }
+    }
+}
+
+#[test]
+fn write_refuses_inputs_and_is_atomic() {
+    let d = tmpdir("guard");
+    let p = save(&d, "in.nrrd", &nrrd("raw", false));
+    let f = read(&p, &ReadOptions::default()).unwrap();
+    let e = voxcast_io::write(
+        &p,
+        &f.volume,
+        &WriteOptions {
+            inputs: vec![p.clone()],
+            ..Default::default()
+        },
+    );
+    assert!(e.is_err());
+    assert_eq!(
+        std::fs::read(&p).unwrap(),
+        nrrd("raw", false),
+        "input untouched"
+    );
+    assert!(voxcast_io::write(&d.join("x.unknown"), &f.volume, &WriteOptions::default()).is_err());
+    let left: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "no temporary files left: {left:?}");
+}
+
+#[test]
+fn huge_claims_are_refused_at_once() {
+    let d = tmpdir("huge");
+    let t = std::time::Instant::now();
+    let cases: Vec<(&str, Vec<u8>)> = vec![
+        ("a.nrrd", b"NRRD0004\ntype: short\ndimension: 3\nsizes: 100000 100000 100000\nendian: little\nencoding: raw\n\n\0\0".to_vec()),
+        ("b.nrrd", b"NRRD0004\ntype: short\ndimension: 3\nsizes: 4000 4000 4000\nendian: little\nencoding: gzip\n\n\x1f\x8b".to_vec()),
+        ("c.nrrd", b"NRRD0004\ntype: short\ndimension: 3\nsizes: 4000 4000 4000\nendian: little\nencoding: bzip2\n\nBZh9".to_vec()),
+        ("d.nrrd", b"NRRD0004\ntype: short\ndimension: 3\nsizes: 4000 4000 4000\nendian: little\nencoding: raw\n\n\0\0".to_vec()),
+    ];
+    for (name, b) in cases {
+        let p = save(&d, name, &b);
+        let e = read(&p, &ReadOptions::default()).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains("sizes"), "{e}");
+    }
+    let mut n = nifti(false);
+    for (i, x) in [3i16, 30000, 30000, 30000].iter().enumerate() {
+        n[40 + 2 * i..42 + 2 * i].copy_from_slice(&x.to_le_bytes());
+    }
+    let p = save(&d, "h.nii", &n);
+    let e = read(&p, &ReadOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("dim"), "{e}");
+    let p = save(&d, "h.nii.gz", &gzip(&n));
+    assert!(read(&p, &ReadOptions::default()).is_err());
+    assert!(
+        t.elapsed().as_secs_f64() < 2.0,
+        "refusals took {:?}",
+        t.elapsed()
+    );
+}
+
+#[test]
+fn large_raw_data_are_memory_mapped_and_equal_to_read() {
+    let d = tmpdir("mmap");
+    let dims = [64, 64, 130];
+    let n = dims.iter().product::<usize>();
+    let v: Vec<i16> = (0..n).map(|i| (i % 30011) as i16 - 15000).collect();
+    let grid = Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap();
+    let vol = voxcast::Volume::from_vec(grid, v.clone()).unwrap();
+    for name in ["m.nrrd", "m.nii", "m.npy"] {
+        let p = d.join(name);
+        write(&p, &vol, &WriteOptions::default()).unwrap();
+        let a = read(&p, &ReadOptions::default()).unwrap();
+        let b = read(
+            &p,
+            &ReadOptions {
+                memory_map: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let (voxcast::VoxelData::I16(x), voxcast::VoxelData::I16(y)) =
+            (a.volume.data(), b.volume.data())
+        else {
+            panic!("type")
+        };
+        assert_eq!(x.as_slice(), &v[..], "{name}");
+        assert_eq!(y.as_slice(), &v[..], "{name}");
+    }
+}
