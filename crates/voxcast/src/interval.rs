@@ -7,22 +7,22 @@
 
 use std::ops::ControlFlow;
 
-use glam::Vec3;
+use glam::Vec3A;
 
 /// A ray in continuous grid-index space: position `origin + t·direction`, with `t` in world
 /// distance along the world ray (so steps stay in world units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IndexRay {
     /// Index-space position at t = 0.
-    pub origin: Vec3,
+    pub origin: Vec3A,
     /// Index-space displacement per unit of world distance.
-    pub direction: Vec3,
+    pub direction: Vec3A,
 }
 
 impl IndexRay {
     /// The index-space position at distance `t`.
     #[inline(always)]
-    pub fn at(&self, t: f32) -> Vec3 {
+    pub fn at(&self, t: f32) -> Vec3A {
         self.origin + self.direction * t
     }
 }

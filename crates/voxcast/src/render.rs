@@ -89,6 +89,11 @@ impl Renderer {
         if grid.dims.iter().any(|&n| n < 2) {
             return Err(Error::invalid("volume", format!("{:?} is flat: rendering needs at least two grid points per axis", grid.dims)));
         }
+        // Sample positions are f32 grid indices truncated without checks: keep every axis
+        // well inside f32's exact integer range.
+        if grid.dims.iter().any(|&n| n > 1 << 24) {
+            return Err(Error::invalid("volume", format!("{:?}: an axis over 2^24 grid points cannot be sampled in single precision", grid.dims)));
+        }
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -140,11 +145,11 @@ impl Renderer {
         let (t0, t1) = intersect_box(&ray, lo, hi)?;
         let spacing = DVec3::from(grid.spacing);
         let entry = ray.origin + ray.direction * t0;
-        let origin = ((entry - lo) / spacing).as_vec3();
-        let direction = (ray.direction / spacing).as_vec3();
+        let origin = ((entry - lo) / spacing).as_vec3a();
+        let direction = (ray.direction / spacing).as_vec3a();
         let r = &self.scene.render;
         let offset = if r.jitter { jitter(r.seed, x, y) } else { 0.5 };
-        Some(RayInput { ray: IndexRay { origin, direction }, length: (t1 - t0) as f32, view: ray.direction.as_vec3(), offset })
+        Some(RayInput { ray: IndexRay { origin, direction }, length: (t1 - t0) as f32, view: ray.direction.as_vec3a(), offset })
     }
 
     /// The distance along pixel (x, y)'s ray, from the eye, of the first crossing of the iso
@@ -170,7 +175,7 @@ impl Renderer {
             shininess: r.shading.shininess as f32,
             light: match r.shading.light {
                 LightKind::Headlight => None,
-                LightKind::Directional => r.shading.light_direction.map(|d| DVec3::from(d).normalize().as_vec3()),
+                LightKind::Directional => r.shading.light_direction.map(|d| DVec3::from(d).normalize().as_vec3a()),
             },
         });
         Integrator {
@@ -184,7 +189,7 @@ impl Renderer {
             preintegrated: self.preintegrated.as_ref(),
             shader,
             gradient_opacity: self.gradient_opacity.as_ref(),
-            inv_two_spacing: (0.5 / DVec3::from(grid.spacing)).as_vec3(),
+            inv_two_spacing: (0.5 / DVec3::from(grid.spacing)).as_vec3a(),
             min_gradient: MIN_GRADIENT * (range.span() / h) as f32,
             iso_value: r.iso_value.map_or(0.0, |v| self.tf.to_data(v, range) as f32),
             refinement: r.refinement,

@@ -1,6 +1,6 @@
 //! Shading (paper §2.4): Blinn-Phong with the gradient as normal, one white light.
 
-use glam::{Vec3, Vec4};
+use glam::{Vec3A, Vec4};
 use serde::{Deserialize, Serialize};
 
 /// Which light shades the volume.
@@ -27,7 +27,7 @@ pub struct Shader {
     pub shininess: f32,
     /// Unit vector towards the light along the grid axes, or `None` for a headlight (the light is
     /// then the direction back towards the eye, per ray).
-    pub light: Option<Vec3>,
+    pub light: Option<Vec3A>,
 }
 
 /// Gradients shorter than this (per world unit, relative to the data's value span) are
@@ -40,7 +40,7 @@ impl Shader {
     /// Two-sided: the normal −∇f is flipped to face the viewer, as VTK's default lighting.
     /// Where the gradient vanishes the colour is returned unshaded.
     #[inline]
-    pub fn shade(&self, c: Vec4, gradient: Vec3, view: Vec3, min_gradient: f32) -> Vec4 {
+    pub fn shade(&self, c: Vec4, gradient: Vec3A, view: Vec3A, min_gradient: f32) -> Vec4 {
         let len = gradient.length();
         if !(len > min_gradient) {
             return c;
@@ -58,7 +58,7 @@ impl Shader {
         let k = self.ambient + self.diffuse * n_dot_l;
         let a = c.w;
         // Straight colour c/α shaded is c·k + spec, clamped to 1; in weighted form ×α.
-        let rgb = (c.truncate() * k + Vec3::splat(spec * a)).min(Vec3::splat(a));
+        let rgb = (Vec3A::from(c.truncate()) * k + Vec3A::splat(spec * a)).min(Vec3A::splat(a));
         rgb.extend(a)
     }
 }
@@ -73,24 +73,24 @@ mod tests {
     fn headlight_facing_surface_gets_full_light() {
         // Surface facing the eye: value increases away from the eye (∇f along the view).
         let c = Vec4::new(0.5, 0.25, 0.0, 0.5);
-        let s = PHONG.shade(c, Vec3::new(0.0, 0.0, 2.0), Vec3::Z, MIN_GRADIENT);
+        let s = PHONG.shade(c, Vec3A::new(0.0, 0.0, 2.0), Vec3A::Z, MIN_GRADIENT);
         // k = 0.2 + 0.7 = 0.9, spec = 0.3 (n·h = 1): rgb = c·0.9 + 0.3·0.5, clamped to α.
         assert!((s - Vec4::new(0.5, 0.375, 0.15, 0.5)).abs().max_element() < 1e-6, "{s}");
         // Two-sided: the opposite gradient lights the same.
-        assert_eq!(PHONG.shade(c, Vec3::new(0.0, 0.0, -2.0), Vec3::Z, MIN_GRADIENT), s);
+        assert_eq!(PHONG.shade(c, Vec3A::new(0.0, 0.0, -2.0), Vec3A::Z, MIN_GRADIENT), s);
     }
 
     #[test]
     fn vanishing_gradient_leaves_colour_unshaded() {
         let c = Vec4::new(0.1, 0.2, 0.3, 0.4);
-        assert_eq!(PHONG.shade(c, Vec3::ZERO, Vec3::Z, MIN_GRADIENT), c);
-        assert_eq!(PHONG.shade(c, Vec3::splat(f32::NAN), Vec3::Z, MIN_GRADIENT), c);
+        assert_eq!(PHONG.shade(c, Vec3A::ZERO, Vec3A::Z, MIN_GRADIENT), c);
+        assert_eq!(PHONG.shade(c, Vec3A::splat(f32::NAN), Vec3A::Z, MIN_GRADIENT), c);
     }
 
     #[test]
     fn grazing_light_gives_ambient_only() {
         let c = Vec4::new(0.4, 0.4, 0.4, 0.4);
-        let s = PHONG.shade(c, Vec3::X, Vec3::Z, MIN_GRADIENT);
+        let s = PHONG.shade(c, Vec3A::X, Vec3A::Z, MIN_GRADIENT);
         assert!((s.x - 0.4 * 0.2).abs() < 1e-6);
     }
 }

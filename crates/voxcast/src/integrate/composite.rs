@@ -3,7 +3,7 @@
 
 use std::ops::ControlFlow;
 
-use glam::Vec4;
+use glam::{Vec3A, Vec4};
 
 use super::{Integrator, Lattice, RayInput, Scratch};
 use crate::interval::{Interval, IntervalIterator};
@@ -12,13 +12,12 @@ use crate::scene::Compositing;
 use crate::transfer::Classification;
 
 impl Integrator<'_> {
-    /// The classified, shaded, step-corrected colour of segment `k`, or `None` when it is
-    /// transparent. `cache` remembers the last segment end point (pre-integration reuses it
-    /// as the next segment's front).
+    /// The classified, shaded, step-corrected colour of the segment of length `len` sampled
+    /// at distance `t`, position `p` (zero when transparent). `cache` remembers the last
+    /// segment end point (pre-integration reuses it as the next segment's front).
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn segment<F: Field>(&self, field: &F, input: &RayInput, lattice: &Lattice, k: u32, cache: &mut (f32, f32)) -> Option<Vec4> {
-        let (t, len) = lattice.sample(k);
-        let p = input.ray.at(t);
+    fn segment<F: Field>(&self, field: &F, input: &RayInput, lattice: &Lattice, t: f32, len: f32, p: Vec3A, cache: &mut (f32, f32)) -> Vec4 {
         let mut c = match self.classification {
             Classification::Post => self.lut.lookup(field.value(p)),
             Classification::Pre => field.classified(p, &|v| self.lut.lookup(v)),
@@ -31,15 +30,14 @@ impl Integrator<'_> {
                 table.lookup(front, back)
             }
         };
-        if !(c.w > 0.0) {
-            return None;
-        }
-        if len != lattice.step {
+        if len != lattice.step && c.w > 0.0 {
             // The shortened last segment: α = 1 − (1 − α_step)^(len/step), colour alike.
             let a = 1.0 - (1.0 - c.w.min(1.0)).powf(len / lattice.step);
             c *= a / c.w;
         }
-        if self.shader.is_some() || self.gradient_opacity.is_some() {
+        // Only visible samples pay for a gradient; unshaded ones stay branch-free, since
+        // zero-opacity samples composite to nothing anyway.
+        if (self.shader.is_some() || self.gradient_opacity.is_some()) && c.w > 0.0 {
             let g = field.gradient(p, self.inv_two_spacing);
             if let Some(go) = self.gradient_opacity {
                 c *= go.factor(g.length());
@@ -48,7 +46,7 @@ impl Integrator<'_> {
                 c = shader.shade(c, g, input.view, self.min_gradient);
             }
         }
-        Some(c)
+        c
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -67,18 +65,36 @@ impl Integrator<'_> {
         match self.compositing {
             Compositing::FrontToBack => {
                 let termination = self.termination;
+                // Full segments sit at base + k·Δp: one multiply-add per sample, exact in k.
+                let step = lattice.step;
+                let base = input.ray.at(lattice.offset * step);
+                let delta = input.ray.direction * step;
                 let _ = intervals.walk(&input.ray, span, |iv| {
-                    for k in lattice.segments(iv) {
-                        *samples += 1;
-                        if let Some(c) = self.segment(field, input, lattice, k, &mut cache) {
-                            // Eq. 4: C += (1 − α)·αₛcₛ; α += (1 − α)·αₛ.
-                            acc += c * (1.0 - acc.w);
-                            if acc.w >= termination {
-                                return ControlFlow::Break(());
-                            }
+                    let range = lattice.segments(iv);
+                    let full_end = range.end.min(lattice.full);
+                    let mut kf = range.start as f32;
+                    for k in range.start..full_end {
+                        let p = base + delta * kf;
+                        let c = self.segment(field, input, lattice, (kf + lattice.offset) * step, step, p, &mut cache);
+                        kf += 1.0;
+                        // Eq. 4: C += (1 − α)·αₛcₛ; α += (1 − α)·αₛ.
+                        acc += c * (1.0 - acc.w);
+                        if acc.w >= termination {
+                            *samples += (k - range.start + 1) as u64;
+                            return ControlFlow::Break(());
                         }
                     }
-                    ControlFlow::Continue(())
+                    if range.end > full_end {
+                        let (t, len) = lattice.sample(lattice.full);
+                        let c = self.segment(field, input, lattice, t, len, input.ray.at(t), &mut cache);
+                        acc += c * (1.0 - acc.w);
+                    }
+                    *samples += range.len() as u64;
+                    if acc.w >= termination {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
+                    }
                 });
             }
             Compositing::BackToFront => {
@@ -87,13 +103,18 @@ impl Integrator<'_> {
                     scratch.intervals.push(iv);
                     ControlFlow::Continue(())
                 });
+                let step = lattice.step;
+                let base = input.ray.at(lattice.offset * step);
+                let delta = input.ray.direction * step;
                 for iv in scratch.intervals.iter().rev() {
                     for k in lattice.segments(*iv).rev() {
                         *samples += 1;
-                        if let Some(c) = self.segment(field, input, lattice, k, &mut cache) {
-                            // Eq. 5: C = C(1 − αₛ) + αₛcₛ; α = α(1 − αₛ) + αₛ.
-                            acc = acc * (1.0 - c.w) + c;
-                        }
+                        let (t, len) = lattice.sample(k);
+                        // The same positions as front to back, so the two orders agree.
+                        let p = if k < lattice.full { base + delta * k as f32 } else { input.ray.at(t) };
+                        let c = self.segment(field, input, lattice, t, len, p, &mut cache);
+                        // Eq. 5: C = C(1 − αₛ) + αₛcₛ; α = α(1 − αₛ) + αₛ.
+                        acc = acc * (1.0 - c.w) + c;
                     }
                 }
             }

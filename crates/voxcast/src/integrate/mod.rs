@@ -8,7 +8,7 @@ mod composite;
 mod isosurface;
 mod projection;
 
-use glam::{Vec3, Vec4};
+use glam::{Vec3A, Vec4};
 
 use crate::interval::{IndexRay, Interval, IntervalIterator};
 use crate::sample::Field;
@@ -99,7 +99,7 @@ pub struct Integrator<'a> {
     /// Gradient-opacity factors over normalized gradient magnitude, when enabled.
     pub gradient_opacity: Option<&'a GradientOpacity>,
     /// 1 / (2 · spacing) per axis: turns index-space central differences into world gradients.
-    pub inv_two_spacing: Vec3,
+    pub inv_two_spacing: Vec3A,
     /// Gradients below this length count as vanishing (scaled to the data's values).
     pub min_gradient: f32,
     /// Isosurface value, data units.
@@ -145,7 +145,7 @@ pub struct RayInput {
     /// Distance from entry to exit.
     pub length: f32,
     /// Unit view direction along the grid axes (for shading).
-    pub view: Vec3,
+    pub view: Vec3A,
     /// Sample offset within each segment, [0, 1).
     pub offset: f32,
 }

@@ -3,7 +3,7 @@
 
 use std::marker::PhantomData;
 
-use glam::{Vec3, Vec4};
+use glam::{Vec3A, Vec4};
 
 use super::{cell, Field};
 use crate::volume::Voxel;
@@ -64,7 +64,7 @@ impl<'a, T: Voxel, K: CubicKernel> Cubic<'a, T, K> {
     /// Per axis: the four (mirrored) offsets of the neighbourhood, scaled by the axis stride,
     /// and the four kernel weights.
     #[inline(always)]
-    fn stencil(&self, p: Vec3) -> ([[usize; 4]; 3], [[f32; 4]; 3]) {
+    fn stencil(&self, p: Vec3A) -> ([[usize; 4]; 3], [[f32; 4]; 3]) {
         let strides = [1, self.dims[0], self.dims[0] * self.dims[1]];
         let mut offsets = [[0usize; 4]; 3];
         let mut weights = [[0f32; 4]; 3];
@@ -95,7 +95,7 @@ impl<T: Voxel, K: CubicKernel> Field for Cubic<'_, T, K> {
     }
 
     #[inline]
-    fn value(&self, p: Vec3) -> f32 {
+    fn value(&self, p: Vec3A) -> f32 {
         let (o, w) = self.stencil(p);
         let d = self.data;
         let mut sum = 0.0f32;
@@ -121,7 +121,7 @@ impl<T: Voxel, K: CubicKernel> Field for Cubic<'_, T, K> {
         sum
     }
 
-    fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3, classify: &C) -> Vec4 {
+    fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3A, classify: &C) -> Vec4 {
         let (o, w) = self.stencil(p);
         let mut sum = Vec4::ZERO;
         for z in 0..4 {

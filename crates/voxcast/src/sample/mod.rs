@@ -9,7 +9,7 @@ mod nearest;
 mod prefilter;
 mod trilinear;
 
-use glam::{Vec3, Vec4};
+use glam::{Vec3A, Vec4};
 use serde::{Deserialize, Serialize};
 
 pub use cubic::{BSplineKernel, CatmullRomKernel, Cubic, CubicKernel};
@@ -65,22 +65,22 @@ pub trait Field: Sync {
     fn dims(&self) -> [usize; 3];
 
     /// The reconstructed value at `p`.
-    fn value(&self, p: Vec3) -> f32;
+    fn value(&self, p: Vec3A) -> f32;
 
     /// Pre-classification: `classify` maps a grid value to opacity-weighted colour
     /// (Rα, Gα, Bα, α); the result is this filter's interpolation of those grid colours.
-    fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3, classify: &C) -> Vec4;
+    fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3A, classify: &C) -> Vec4;
 
     /// The gradient ∇f at `p` by central differences of the reconstruction one voxel either
     /// side (eq. 10 up to its sign), per world unit: component a is divided by 2·spacing[a].
     /// For trilinear reconstruction this equals the trilinear interpolation of eq. 10 at the
     /// grid points. The shading normal is −∇f (eq. 10's orientation).
     #[inline]
-    fn gradient(&self, p: Vec3, inv_two_spacing: Vec3) -> Vec3 {
-        let gx = self.value(p + Vec3::X) - self.value(p - Vec3::X);
-        let gy = self.value(p + Vec3::Y) - self.value(p - Vec3::Y);
-        let gz = self.value(p + Vec3::Z) - self.value(p - Vec3::Z);
-        Vec3::new(gx, gy, gz) * inv_two_spacing
+    fn gradient(&self, p: Vec3A, inv_two_spacing: Vec3A) -> Vec3A {
+        let gx = self.value(p + Vec3A::X) - self.value(p - Vec3A::X);
+        let gy = self.value(p + Vec3A::Y) - self.value(p - Vec3A::Y);
+        let gz = self.value(p + Vec3A::Z) - self.value(p - Vec3A::Z);
+        Vec3A::new(gx, gy, gz) * inv_two_spacing
     }
 }
 
@@ -88,11 +88,50 @@ pub trait Field: Sync {
 /// `[0, 1]`, clamping onto the grid (NaN lands on 0).
 #[inline(always)]
 pub(crate) fn cell(x: f32, n: usize) -> (usize, f32) {
-    let max = (n - 1) as f32;
-    let x = x.clamp(0.0, max);
-    let x = if x.is_nan() { 0.0 } else { x };
-    let i = (x as usize).min(n - 2);
+    // max/min (not clamp) so that NaN lands on 0 instead of propagating.
+    let x = x.max(0.0).min((n - 1) as f32);
+    // SAFETY: x is finite and in [0, n − 1] here, so the truncation is defined; the plain
+    // `as` cast would add saturation branches to the hottest line of the renderer.
+    let i = (unsafe { x.to_int_unchecked::<u32>() } as usize).min(n - 2);
     (i, x - i as f32)
+}
+
+/// The cells of three coordinates at once: `limit` holds n − 1 per axis, nudged down by a
+/// few ulps so that the integer part never exceeds n − 2 (the fraction is then ≈1 at the
+/// last grid point, which interpolates to its value to 1e-7 relative).
+#[inline(always)]
+pub(crate) fn cells(p: Vec3A, limit: Vec3A) -> ([u32; 3], Vec3A) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of x86_64. _mm_max_ps(p, 0) returns 0 for a NaN lane, so every
+        // lane is finite and in [0, limit] before the truncating conversion.
+        unsafe {
+            let q = _mm_min_ps(_mm_max_ps(p.into(), _mm_setzero_ps()), limit.into());
+            let i = _mm_cvttps_epi32(q);
+            let f = _mm_sub_ps(q, _mm_cvtepi32_ps(i));
+            let mut out = [0u32; 4];
+            _mm_storeu_si128(out.as_mut_ptr() as *mut __m128i, i);
+            ([out[0], out[1], out[2]], Vec3A::from(f))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let q = p.max(Vec3A::ZERO).min(limit);
+        let q = Vec3A::select(q.cmpeq(q), q, Vec3A::ZERO);
+        let i = [q.x as u32, q.y as u32, q.z as u32];
+        (i, q - Vec3A::new(i[0] as f32, i[1] as f32, i[2] as f32))
+    }
+}
+
+/// The `limit` argument of [`cells`] for a grid of `dims`.
+pub(crate) fn cell_limit(dims: [usize; 3]) -> Vec3A {
+    let l = |n: usize| {
+        let top = (n - 1) as f32;
+        // The largest f32 below n − 1 whose truncation is n − 2.
+        f32::from_bits(top.to_bits() - 1).max((n - 2) as f32)
+    };
+    Vec3A::new(l(dims[0]), l(dims[1]), l(dims[2]))
 }
 
 #[cfg(test)]

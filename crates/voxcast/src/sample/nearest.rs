@@ -1,6 +1,6 @@
 //! Nearest-neighbour reconstruction (eq. 6): V(round(x), round(y), round(z)).
 
-use glam::{Vec3, Vec4};
+use glam::{Vec3A, Vec4};
 
 use super::Field;
 use crate::volume::Voxel;
@@ -20,7 +20,7 @@ impl<'a, T: Voxel> Nearest<'a, T> {
     }
 
     #[inline(always)]
-    fn index(&self, p: Vec3) -> usize {
+    fn index(&self, p: Vec3A) -> usize {
         let r = |x: f32, n: usize| {
             let x = (x + 0.5).floor().clamp(0.0, (n - 1) as f32);
             if x.is_nan() {
@@ -40,12 +40,12 @@ impl<T: Voxel> Field for Nearest<'_, T> {
     }
 
     #[inline]
-    fn value(&self, p: Vec3) -> f32 {
+    fn value(&self, p: Vec3A) -> f32 {
         self.data[self.index(p)].to_f32()
     }
 
     #[inline]
-    fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3, classify: &C) -> Vec4 {
+    fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3A, classify: &C) -> Vec4 {
         classify(self.value(p))
     }
 }

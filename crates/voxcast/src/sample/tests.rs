@@ -1,4 +1,4 @@
-use glam::{Vec3, Vec4};
+use glam::{Vec3A, Vec4};
 
 use super::*;
 
@@ -17,12 +17,12 @@ fn linear(dims: [usize; 3]) -> Vec<f32> {
     v
 }
 
-fn lin_at(p: Vec3) -> f32 {
+fn lin_at(p: Vec3A) -> f32 {
     0.5 * p.x - 1.25 * p.y + 2.0 * p.z + 3.0
 }
 
 /// Deterministic pseudo-random positions inside `lo..hi` per axis.
-fn positions(lo: f32, hi: [f32; 3], n: usize) -> Vec<Vec3> {
+fn positions(lo: f32, hi: [f32; 3], n: usize) -> Vec<Vec3A> {
     let mut s = 0x9e3779b97f4a7c15u64;
     let mut next = || {
         s ^= s << 13;
@@ -30,7 +30,7 @@ fn positions(lo: f32, hi: [f32; 3], n: usize) -> Vec<Vec3> {
         s ^= s << 17;
         (s >> 40) as f32 / (1u64 << 24) as f32
     };
-    (0..n).map(|_| Vec3::new(lo + next() * (hi[0] - lo), lo + next() * (hi[1] - lo), lo + next() * (hi[2] - lo))).collect()
+    (0..n).map(|_| Vec3A::new(lo + next() * (hi[0] - lo), lo + next() * (hi[1] - lo), lo + next() * (hi[2] - lo))).collect()
 }
 
 fn noise(dims: [usize; 3]) -> Vec<f32> {
@@ -51,8 +51,8 @@ fn trilinear_reproduces_a_linear_field_exactly() {
 fn nearest_returns_the_closest_voxel() {
     let v = noise(DIMS);
     let f = Nearest::new(&v, DIMS);
-    assert_eq!(f.value(Vec3::new(2.4, 3.6, 1.49)), v[2 + 7 * (4 + 6 * 1)]);
-    assert_eq!(f.value(Vec3::new(-3.0, 9.0, 0.51)), v[0 + 7 * (5 + 6 * 1)]);
+    assert_eq!(f.value(Vec3A::new(2.4, 3.6, 1.49)), v[2 + 7 * (4 + 6 * 1)]);
+    assert_eq!(f.value(Vec3A::new(-3.0, 9.0, 0.51)), v[0 + 7 * (5 + 6 * 1)]);
 }
 
 fn check_interpolates_grid_and_linear<F: Field>(f: &F, values: &[f32], linear_field: bool) {
@@ -60,7 +60,7 @@ fn check_interpolates_grid_and_linear<F: Field>(f: &F, values: &[f32], linear_fi
         for j in 0..DIMS[1] {
             for i in 0..DIMS[0] {
                 let want = values[i + DIMS[0] * (j + DIMS[1] * k)];
-                let got = f.value(Vec3::new(i as f32, j as f32, k as f32));
+                let got = f.value(Vec3A::new(i as f32, j as f32, k as f32));
                 assert!((got - want).abs() < 1e-4, "grid point ({i},{j},{k}): {got} vs {want}");
             }
         }
@@ -109,10 +109,10 @@ fn plain_bspline_smooths_grid_values() {
     }
     let f = Cubic::<f32, BSplineKernel>::new(&v, dims);
     // y and z: constant along those axes pairs only after mirroring, so check x alone.
-    let got = f.value(Vec3::new(2.0, 0.0, 0.0));
+    let got = f.value(Vec3A::new(2.0, 0.0, 0.0));
     // Along y and z the mirror of a 2-point axis gives weights (1/6 + 1/6, 4/6) on equal values.
     assert!((got - 4.0).abs() < 1e-5, "{got}");
-    assert!((f.value(Vec3::new(1.0, 0.0, 0.0)) - 1.0).abs() < 1e-5);
+    assert!((f.value(Vec3A::new(1.0, 0.0, 0.0)) - 1.0).abs() < 1e-5);
 }
 
 #[test]
@@ -158,11 +158,11 @@ fn prefilter_agrees_with_a_direct_solve() {
 fn central_difference_gradient_of_a_ramp_is_exact() {
     let v = linear(DIMS);
     let f = Trilinear::new(&v, DIMS);
-    let spacing = Vec3::new(0.5, 2.0, 1.0);
+    let spacing = Vec3A::new(0.5, 2.0, 1.0);
     let inv = 0.5 / spacing;
     for p in positions(1.0, [5.0, 4.0, 3.0], 500) {
         let g = f.gradient(p, inv);
-        let want = Vec3::new(0.5, -1.25, 2.0) / spacing;
+        let want = Vec3A::new(0.5, -1.25, 2.0) / spacing;
         assert!((g - want).abs().max_element() < 1e-4, "at {p}: {g} vs {want}");
     }
 }
@@ -172,7 +172,7 @@ fn preclassified_trilinear_interpolates_grid_colours() {
     let v = linear(DIMS);
     let f = Trilinear::new(&v, DIMS);
     let classify = |x: f32| Vec4::new(x, 2.0 * x, 0.0, 1.0);
-    let p = Vec3::new(2.3, 1.7, 3.1);
+    let p = Vec3A::new(2.3, 1.7, 3.1);
     let c = f.classified(p, &classify);
     assert!((c - classify(lin_at(p))).abs().max_element() < 1e-4);
 }

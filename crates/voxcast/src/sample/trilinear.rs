@@ -1,8 +1,8 @@
 //! Trilinear reconstruction: linear in x, then y, then z (eqs. 7–9).
 
-use glam::{Vec3, Vec4};
+use glam::{Vec3A, Vec4, Vec4Swizzles};
 
-use super::{cell, Field};
+use super::{cell_limit, cells, Field};
 use crate::volume::Voxel;
 
 /// Trilinear interpolation of the eight grid points around a position.
@@ -11,6 +11,7 @@ pub struct Trilinear<'a, T: Voxel> {
     dims: [usize; 3],
     stride_y: usize,
     stride_z: usize,
+    limit: Vec3A,
 }
 
 impl<'a, T: Voxel> Trilinear<'a, T> {
@@ -18,16 +19,14 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
     pub fn new(data: &'a [T], dims: [usize; 3]) -> Self {
         assert_eq!(data.len(), dims[0] * dims[1] * dims[2], "voxel count does not match dims");
         assert!(dims.iter().all(|&n| n >= 2), "trilinear needs two grid points per axis");
-        Trilinear { data, dims, stride_y: dims[0], stride_z: dims[0] * dims[1] }
+        Trilinear { data, dims, stride_y: dims[0], stride_z: dims[0] * dims[1], limit: cell_limit(dims) }
     }
 
     /// Base index of the cell and the fractions within it.
     #[inline(always)]
-    fn locate(&self, p: Vec3) -> (usize, Vec3) {
-        let (i, fx) = cell(p.x, self.dims[0]);
-        let (j, fy) = cell(p.y, self.dims[1]);
-        let (k, fz) = cell(p.z, self.dims[2]);
-        (i + self.stride_y * j + self.stride_z * k, Vec3::new(fx, fy, fz))
+    fn locate(&self, p: Vec3A) -> (usize, Vec3A) {
+        let ([i, j, k], f) = cells(p, self.limit);
+        (i as usize + self.stride_y * j as usize + self.stride_z * k as usize, f)
     }
 
     /// The eight corner values of the cell at `base`.
@@ -35,7 +34,7 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
     fn corners(&self, base: usize) -> [f32; 8] {
         let (sy, sz) = (self.stride_y, self.stride_z);
         debug_assert!(base + 1 + sy + sz < self.data.len());
-        // SAFETY: `cell` keeps i ≤ nx − 2, j ≤ ny − 2, k ≤ nz − 2, so base + 1 + sy + sz is at
+        // SAFETY: `cells` keeps i ≤ nx − 2, j ≤ ny − 2, k ≤ nz − 2, so base + 1 + sy + sz is at
         // most the last index of `data`, whose length `new` checked against dims.
         unsafe {
             let d = self.data;
@@ -45,29 +44,27 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
     }
 }
 
-#[inline(always)]
-fn lerp(a: f32, b: f32, t: f32) -> f32 {
-    a + (b - a) * t
-}
-
 impl<T: Voxel> Field for Trilinear<'_, T> {
     fn dims(&self) -> [usize; 3] {
         self.dims
     }
 
     #[inline(always)]
-    fn value(&self, p: Vec3) -> f32 {
+    fn value(&self, p: Vec3A) -> f32 {
         let (base, f) = self.locate(p);
         let c = self.corners(base);
-        let x00 = lerp(c[0], c[1], f.x);
-        let x10 = lerp(c[2], c[3], f.x);
-        let x01 = lerp(c[4], c[5], f.x);
-        let x11 = lerp(c[6], c[7], f.x);
-        lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+        // z first on four lanes (the (x, y) corners of the two planes), then y, then x: the
+        // same seven lerps as eqs. 7–9, three of them vector-wide.
+        let lo = Vec4::new(c[0], c[1], c[2], c[3]);
+        let hi = Vec4::new(c[4], c[5], c[6], c[7]);
+        let m = lo + (hi - lo) * f.z;
+        let (a, b) = (m.xy(), m.zw());
+        let n = a + (b - a) * f.y;
+        n.x + (n.y - n.x) * f.x
     }
 
     #[inline]
-    fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3, classify: &C) -> Vec4 {
+    fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3A, classify: &C) -> Vec4 {
         let (base, f) = self.locate(p);
         let c = self.corners(base).map(classify);
         let l = |a: Vec4, b: Vec4, t: f32| a + (b - a) * t;

@@ -45,7 +45,8 @@ impl Lut {
     pub fn lookup(&self, v: f32) -> Vec4 {
         // max/min drop NaN, so a NaN value lands on entry 0.
         let x = ((v - self.lo) * self.scale).max(0.0).min(self.last);
-        let i = (x as usize).min(self.table.len() - 2);
+        // SAFETY: x is finite and in [0, len − 1] after max/min, so truncation is defined.
+        let i = (unsafe { x.to_int_unchecked::<u32>() } as usize).min(self.table.len() - 2);
         let f = x - i as f32;
         // SAFETY: i ≤ len − 2, so i and i + 1 are in range.
         let (a, b) = unsafe { (*self.table.get_unchecked(i), *self.table.get_unchecked(i + 1)) };

@@ -1,0 +1,125 @@
+//! `voxcast bench`: frame times of a scene after a warm-up, and the time to the first image.
+//!
+//! The last line printed is read by scripts; keep its form:
+//! `voxcast median_ms=… min_ms=… frames=N Msamples_per_s=…`.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use voxcast::Renderer;
+
+use crate::overrides::Overrides;
+
+/// Arguments of `voxcast bench`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file (JSON).
+    pub scene: Option<PathBuf>,
+    /// Benchmark the built-in demo.
+    #[arg(long)]
+    pub demo: bool,
+    /// Timed frames.
+    #[arg(long, default_value_t = 7)]
+    pub frames: usize,
+    /// Untimed frames first.
+    #[arg(long, default_value_t = 2)]
+    pub warmup: usize,
+    /// Render threads (0 = one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Write the results as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Also write the last frame as a PNG (composited over the background).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
+#[derive(Serialize)]
+struct Report {
+    scene: String,
+    width: u32,
+    height: u32,
+    threads: usize,
+    frames: usize,
+    warmup: usize,
+    first_image_ms: f64,
+    load_ms: f64,
+    prepare_ms: f64,
+    median_ms: f64,
+    min_ms: f64,
+    max_ms: f64,
+    times_ms: Vec<f64>,
+    samples_per_frame: u64,
+    msamples_per_s: f64,
+    volume_bytes: usize,
+    extra_bytes: usize,
+    effective_scene: serde_json::Value,
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> Result<()> {
+    anyhow::ensure!(args.frames >= 1, "--frames must be at least 1");
+    let scene = crate::load_scene(args.scene.as_deref(), args.demo, &args.overrides)?;
+    let t0 = Instant::now();
+    let volume = crate::load_volume(&scene)?;
+    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let renderer = Renderer::new(&scene, volume, args.threads)?;
+    let prepare_ms = t0.elapsed().as_secs_f64() * 1e3 - load_ms;
+    let first = renderer.render(None);
+    let first_image_ms = t0.elapsed().as_secs_f64() * 1e3;
+    for _ in 1..args.warmup {
+        renderer.render(None);
+    }
+    let mut times = Vec::with_capacity(args.frames);
+    let mut last = first;
+    for _ in 0..args.frames {
+        let t = Instant::now();
+        last = renderer.render(None);
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let mut sorted = times.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = if sorted.len() % 2 == 1 { sorted[sorted.len() / 2] } else { 0.5 * (sorted[sorted.len() / 2 - 1] + sorted[sorted.len() / 2]) };
+    let msamples = last.samples as f64 / (median / 1e3) / 1e6;
+    let threads = if args.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { args.threads };
+    let name = args.scene.as_ref().map_or("demo".to_string(), |p| p.display().to_string());
+    if let Some(out) = &args.out {
+        let bg = scene.image.background.map(|c| c as f32);
+        last.image.write_png(out, Some(bg)).with_context(|| format!("writing {}", out.display()))?;
+    }
+    let report = Report {
+        scene: name.clone(),
+        width: scene.image.width,
+        height: scene.image.height,
+        threads,
+        frames: args.frames,
+        warmup: args.warmup,
+        first_image_ms,
+        load_ms,
+        prepare_ms,
+        median_ms: median,
+        min_ms: sorted[0],
+        max_ms: sorted[sorted.len() - 1],
+        times_ms: times,
+        samples_per_frame: last.samples,
+        msamples_per_s: msamples,
+        volume_bytes: renderer.volume().bytes(),
+        extra_bytes: renderer.extra_bytes(),
+        effective_scene: serde_json::to_value(&scene)?,
+    };
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report)?;
+        voxcast::image::write_atomically(path, |w| w.write_all(text.as_bytes())).with_context(|| format!("writing {}", path.display()))?;
+    }
+    println!(
+        "scene={name} size={}x{} threads={threads} samples_per_frame={} first_image_ms={first_image_ms:.1} (load {load_ms:.1}, prepare {prepare_ms:.1}) extra_bytes={}",
+        report.width, report.height, report.samples_per_frame, report.extra_bytes
+    );
+    println!("voxcast median_ms={median:.1} min_ms={:.1} frames={} Msamples_per_s={msamples:.1}", report.min_ms, args.frames);
+    Ok(())
+}

@@ -1,0 +1,168 @@
+//! Command-line flags that override a scene's settings. Enumerated values take the scene
+//! schema's names (parsed by the same deserializer), so flags and files never disagree.
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use serde::de::DeserializeOwned;
+use voxcast::Scene;
+
+/// Overrides shared by `render` and `bench`.
+#[derive(Args, Debug, Default, Clone)]
+pub struct Overrides {
+    /// Image size, WIDTHxHEIGHT (or one number for a square).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
+    /// Sample step in voxels.
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// composite | mip | minip | average | isosurface.
+    #[arg(long)]
+    pub mode: Option<String>,
+    /// nearest | trilinear | tricubic | catmull-rom | bspline.
+    #[arg(long)]
+    pub interpolation: Option<String>,
+    /// post | pre | preintegrated.
+    #[arg(long)]
+    pub classification: Option<String>,
+    /// front-to-back | back-to-front.
+    #[arg(long)]
+    pub compositing: Option<String>,
+    /// Shading on or off.
+    #[arg(long, value_name = "on|off")]
+    pub shading: Option<String>,
+    /// headlight | directional (with --light-direction X,Y,Z).
+    #[arg(long)]
+    pub light: Option<String>,
+    /// Direction towards a directional light, along the grid axes.
+    #[arg(long, value_name = "X,Y,Z")]
+    pub light_direction: Option<String>,
+    /// Orbit the camera about its up axis, degrees.
+    #[arg(long, allow_negative_numbers = true)]
+    pub azimuth: Option<f64>,
+    /// Orbit the camera towards its up axis, degrees.
+    #[arg(long, allow_negative_numbers = true)]
+    pub elevation: Option<f64>,
+    /// perspective | orthographic.
+    #[arg(long)]
+    pub projection: Option<String>,
+    /// Early ray termination threshold (1 = off).
+    #[arg(long)]
+    pub ert: Option<f64>,
+    /// Jitter ray starts (per pixel, deterministic for --seed).
+    #[arg(long)]
+    pub jitter: bool,
+    /// Jitter seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Isosurface value, in the transfer function's space.
+    #[arg(long)]
+    pub iso: Option<f64>,
+    /// bisection | secant.
+    #[arg(long)]
+    pub refinement: Option<String>,
+    /// Replace the transfer function with a preset.
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Background colour R,G,B in 0..1.
+    #[arg(long, value_name = "R,G,B")]
+    pub background: Option<String>,
+    /// Composite over the background and write opaque RGB.
+    #[arg(long)]
+    pub opaque: bool,
+}
+
+/// Parses a scene-schema name (`"mip"`) into the engine's enum, naming the flag on error.
+fn schema_value<T: DeserializeOwned>(flag: &str, s: &str) -> Result<T> {
+    serde_json::from_value(serde_json::Value::String(s.to_string())).with_context(|| format!("--{flag} {s}"))
+}
+
+fn triple(flag: &str, s: &str) -> Result<[f64; 3]> {
+    let parts: Vec<f64> = s.split(',').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().with_context(|| format!("--{flag} {s}: expected three numbers X,Y,Z"))?;
+    match parts.as_slice() {
+        [a, b, c] => Ok([*a, *b, *c]),
+        _ => bail!("--{flag} {s}: expected three numbers X,Y,Z"),
+    }
+}
+
+impl Overrides {
+    /// Applies every given flag to `scene`.
+    pub fn apply(&self, scene: &mut Scene) -> Result<()> {
+        if let Some(s) = &self.size {
+            let (w, h) = match s.split_once(['x', 'X']) {
+                Some((w, h)) => (w.parse::<u32>(), h.parse::<u32>()),
+                None => (s.parse::<u32>(), s.parse::<u32>()),
+            };
+            match (w, h) {
+                (Ok(w), Ok(h)) => {
+                    scene.image.width = w;
+                    scene.image.height = h;
+                }
+                _ => bail!("--size {s}: expected WIDTHxHEIGHT, e.g. 512x512"),
+            }
+        }
+        let r = &mut scene.render;
+        if let Some(v) = self.step {
+            r.step = v;
+        }
+        if let Some(v) = &self.mode {
+            r.mode = schema_value("mode", v)?;
+        }
+        if let Some(v) = &self.interpolation {
+            r.interpolation = schema_value("interpolation", v)?;
+        }
+        if let Some(v) = &self.classification {
+            r.classification = schema_value("classification", v)?;
+        }
+        if let Some(v) = &self.compositing {
+            r.compositing = schema_value("compositing", v)?;
+        }
+        if let Some(v) = &self.shading {
+            r.shading.enabled = match v.as_str() {
+                "on" | "true" | "1" => true,
+                "off" | "false" | "0" => false,
+                _ => bail!("--shading {v}: expected on or off"),
+            };
+        }
+        if let Some(v) = &self.light {
+            r.shading.light = schema_value("light", v)?;
+        }
+        if let Some(v) = &self.light_direction {
+            r.shading.light_direction = Some(triple("light-direction", v)?);
+        }
+        if let Some(v) = self.ert {
+            r.early_termination = v;
+        }
+        if self.jitter {
+            r.jitter = true;
+        }
+        if let Some(v) = self.seed {
+            r.seed = v;
+        }
+        if let Some(v) = self.iso {
+            r.iso_value = Some(v);
+        }
+        if let Some(v) = &self.refinement {
+            r.refinement = schema_value("refinement", v)?;
+        }
+        let c = &mut scene.camera;
+        if let Some(v) = self.azimuth {
+            c.azimuth = v;
+        }
+        if let Some(v) = self.elevation {
+            c.elevation = v;
+        }
+        if let Some(v) = &self.projection {
+            c.projection = schema_value("projection", v)?;
+        }
+        if let Some(p) = &self.preset {
+            scene.transfer_function = voxcast::scene::TransferFunctionSpec { preset: Some(p.clone()), ..Default::default() };
+        }
+        if let Some(v) = &self.background {
+            scene.image.background = triple("background", v)?;
+        }
+        if self.opaque {
+            scene.image.composite_background = true;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,58 @@
+//! `voxcast render`: one frame of a scene to a PNG.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use voxcast::Renderer;
+
+use crate::overrides::Overrides;
+use crate::progress::TileProgress;
+
+/// Arguments of `voxcast render`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file (JSON).
+    pub scene: Option<PathBuf>,
+    /// Render the built-in Marschner–Lobb demo.
+    #[arg(long)]
+    pub demo: bool,
+    /// Output PNG (default: <scene>.png).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Render threads (0 = one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Write the effective scene (after overrides) as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub save_scene: Option<PathBuf>,
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> Result<()> {
+    let scene = crate::load_scene(args.scene.as_deref(), args.demo, &args.overrides)?;
+    let start = Instant::now();
+    let volume = crate::load_volume(&scene)?;
+    let renderer = Renderer::new(&scene, volume, args.threads)?;
+    let bar = TileProgress::new("rendering");
+    let frame = renderer.render(Some(&|done, total| bar.update(done, total)));
+    bar.finish();
+    let output = args.output.unwrap_or_else(|| crate::default_output(args.scene.as_deref()));
+    let background = scene.image.composite_background.then(|| scene.image.background.map(|c| c as f32));
+    frame.image.write_png(&output, background).with_context(|| format!("writing {}", output.display()))?;
+    if let Some(path) = &args.save_scene {
+        let json = scene.to_json();
+        voxcast::image::write_atomically(path, |w| w.write_all(json.as_bytes())).with_context(|| format!("writing {}", path.display()))?;
+    }
+    eprintln!(
+        "voxcast: wrote {} ({}×{}, {} samples, {:.0} ms)",
+        output.display(),
+        frame.image.width,
+        frame.image.height,
+        frame.samples,
+        start.elapsed().as_secs_f64() * 1e3
+    );
+    Ok(())
+}
