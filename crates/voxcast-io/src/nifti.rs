@@ -167,17 +167,18 @@ fn parse_header(b: &[u8], path: &Path) -> Result<Header> {
     let mut quatern = [0.0; 6];
     let h = if size == 348 {
         let magic = &b[344..348];
-        let single_file =
-            match magic {
-                b"n+1\0" => true,
-                b"ni1\0" => false,
-                _ => return Err(Error::file(
+        let single_file = match magic {
+            b"n+1\0" => true,
+            b"ni1\0" => false,
+            _ => {
+                return Err(Error::file(
                     path,
                     format!(
                         "magic: {magic:?} is not NIfTI-1 ('n+1' or 'ni1'; ANALYZE 7.5 is not read)"
                     ),
-                )),
-            };
+                ))
+            }
+        };
         let dims = (0..8).map(|i| r.i16(40 + 2 * i) as i64).collect();
         for (i, p) in pixdim.iter_mut().enumerate() {
             *p = r.f32(76 + 4 * i);
