@@ -62,15 +62,14 @@ impl Lattice {
     /// The segments whose samples fall inside `iv`.
     #[inline]
     pub fn segments(&self, iv: Interval) -> std::ops::Range<u32> {
-        let count = self.count();
-        if count == 0 {
-            return 0..0;
-        }
-        let first = ((iv.t0 / self.step - self.offset).ceil().max(0.0) as u32).min(count);
-        let mut end = (((iv.t1 / self.step - self.offset).floor() + 1.0).max(0.0) as u32).min(count);
-        // The shortened last segment's sample is not on the step lattice: decide it directly.
-        if end == count && self.last > 0.0 && self.sample(count - 1).0 > iv.t1 {
-            end -= 1;
+        let first = ((iv.t0 / self.step - self.offset).ceil().max(0.0) as u32).min(self.count());
+        let mut end = (((iv.t1 / self.step - self.offset).floor() + 1.0).max(0.0) as u32).min(self.full);
+        // The shortened last segment's sample is off the step lattice: decide it directly.
+        if self.last > 0.0 && end == self.full {
+            let t = self.sample(self.full).0;
+            if t >= iv.t0 && t <= iv.t1 {
+                end = self.full + 1;
+            }
         }
         first..end.max(first)
     }
