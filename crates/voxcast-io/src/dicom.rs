@@ -1,12 +1,402 @@
-//! DICOM series (placeholder; see below).
+//! DICOM series: a folder (searched four levels deep) or one file (multi-frame or a single
+//! slice), read with the dicom-rs crates.
+//!
+//! Policy:
+//! * Files are grouped by SeriesInstanceUID; the series asked for in
+//!   [`ReadOptions::series`] is loaded, else the one with the most slices (with a warning
+//!   naming the others). DICOMDIR and non-DICOM files are skipped.
+//! * Slices (files, or frames of an enhanced multi-frame file with per-frame
+//!   PlanePositionSequence) are ordered by ImagePositionPatient projected on the slice normal
+//!   (row × column direction of ImageOrientationPatient). Spacing along k comes from those
+//!   positions, never from SliceThickness: k = (last position − first) / (n − 1).
+//! * Gaps may vary by up to 2 % of their mean (rounded positions): the series loads on the
+//!   uniform grid with a warning. Larger irregularity (missing slices, mixed spacing) and
+//!   duplicate positions are refused with a message naming the files; voxcast does not
+//!   resample.
+//! * A stack whose positions move sideways along the slices (gantry tilt) keeps that offset in
+//!   a sheared affine (k is not perpendicular to the slices), with a warning.
+//! * RescaleSlope/Intercept are applied by [`crate::rescale::apply`] (uint16 CT with intercept
+//!   −1024 becomes int16 Hounsfield units); slices with different rescales become float32.
+//! * Pixel data: native (little and big endian), RLE, JPEG baseline/extended/lossless and
+//!   JPEG 2000 (pure-Rust decoders). JPEG-LS needs CharLS (C++) and is refused clearly.
+//!   Greyscale only (SamplesPerPixel 1), 8/16/32 bits allocated.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
+use dicom_dictionary_std::tags;
+use dicom_object::{InMemDicomObject, OpenFileOptions};
+use dicom_pixeldata::PixelDecoder;
+use rayon::prelude::*;
 use voxcast::{Error, Result};
 
+use crate::decode::{Buf, Endian, Scalar};
+use crate::geom;
 use crate::{Loaded, ReadOptions};
 
-/// Reads a DICOM series.
-pub fn read(path: &Path, _opts: &ReadOptions) -> Result<Loaded> {
-    Err(Error::file(path, "DICOM: not yet"))
+/// Allowed variation of the gaps between slice positions, relative to their mean.
+const GAP_TOLERANCE: f64 = 0.02;
+/// Files more than this are not searched for (a hostile tree).
+const MAX_FILES: usize = 100_000;
+
+/// What one file's header says.
+struct Header {
+    path: PathBuf,
+    series: String,
+    instance: i64,
+    rows: usize,
+    cols: usize,
+    frames: usize,
+    bits: u16,
+    stored_bits: u16,
+    signed: bool,
+    iop: Option<[f64; 6]>,
+    spacing: Option<[f64; 2]>,
+    /// One position per frame (or none known).
+    positions: Vec<[f64; 3]>,
+    slope: f64,
+    inter: f64,
+    between: Option<f64>,
+}
+
+fn s(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<String> {
+    obj.element_opt(t).ok().flatten().and_then(|e| e.to_str().ok()).map(|v| v.trim().trim_end_matches('\0').to_string())
+}
+fn fs(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<Vec<f64>> {
+    obj.element_opt(t).ok().flatten().and_then(|e| e.to_multi_float64().ok()).filter(|v| v.iter().all(|x| x.is_finite()))
+}
+fn int(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<i64> {
+    obj.element_opt(t).ok().flatten().and_then(|e| e.to_int::<i64>().ok())
+}
+fn items(obj: &InMemDicomObject, t: dicom_object::Tag) -> &[InMemDicomObject] {
+    obj.element_opt(t).ok().flatten().and_then(|e| e.items()).unwrap_or(&[])
+}
+/// The first item of sequence `seq` in `obj` that holds `t`, searched as functional groups.
+fn in_group(obj: &InMemDicomObject, seq: dicom_object::Tag, t: dicom_object::Tag) -> Option<Vec<f64>> {
+    items(obj, seq).iter().find_map(|i| fs(i, t))
+}
+
+fn header(path: &Path) -> Result<Option<Header>> {
+    let Ok(obj) = OpenFileOptions::new().read_until(tags::PIXEL_DATA).open_file(path) else {
+        return Ok(None); // not DICOM (or unreadable as such): skipped
+    };
+    if obj.meta().media_storage_sop_class_uid().trim_end_matches('\0') == "1.2.840.10008.1.3.10" {
+        return Ok(None); // DICOMDIR
+    }
+    let e = |m: String| Error::file(path, m);
+    let rows = int(&obj, tags::ROWS).ok_or_else(|| e("Rows: missing (not an image)".into()))?;
+    let cols = int(&obj, tags::COLUMNS).ok_or_else(|| e("Columns: missing".into()))?;
+    if !(1..=65535).contains(&rows) || !(1..=65535).contains(&cols) {
+        return Err(e(format!("Rows/Columns: {rows}×{cols}")));
+    }
+    let frames = int(&obj, tags::NUMBER_OF_FRAMES).unwrap_or(1);
+    if !(1..=1_000_000).contains(&frames) {
+        return Err(e(format!("NumberOfFrames: {frames}")));
+    }
+    let samples = int(&obj, tags::SAMPLES_PER_PIXEL).unwrap_or(1);
+    if samples != 1 {
+        return Err(e(format!("SamplesPerPixel: {samples}; voxcast renders greyscale series")));
+    }
+    let bits = int(&obj, tags::BITS_ALLOCATED).unwrap_or(16);
+    if ![8, 16, 32].contains(&bits) {
+        return Err(e(format!("BitsAllocated: {bits}; 8, 16 or 32 expected")));
+    }
+    let stored_bits = int(&obj, tags::BITS_STORED).unwrap_or(bits).clamp(1, bits);
+    let shared = tags::SHARED_FUNCTIONAL_GROUPS_SEQUENCE;
+    let per = items(&obj, tags::PER_FRAME_FUNCTIONAL_GROUPS_SEQUENCE);
+    let group = |seq_item: dicom_object::Tag, t: dicom_object::Tag| -> Option<Vec<f64>> {
+        fs(&obj, t).or_else(|| items(&obj, shared).iter().find_map(|g| in_group(g, seq_item, t))).or_else(|| per.first().and_then(|g| in_group(g, seq_item, t)))
+    };
+    let iop = group(tags::PLANE_ORIENTATION_SEQUENCE, tags::IMAGE_ORIENTATION_PATIENT).filter(|v| v.len() == 6).map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]);
+    let spacing = group(tags::PIXEL_MEASURES_SEQUENCE, tags::PIXEL_SPACING).filter(|v| v.len() == 2 && v[0] > 0.0 && v[1] > 0.0).map(|v| [v[0], v[1]]);
+    let between = group(tags::PIXEL_MEASURES_SEQUENCE, tags::SPACING_BETWEEN_SLICES).and_then(|v| v.first().copied()).filter(|&x| x > 0.0);
+    let mut positions: Vec<[f64; 3]> = Vec::new();
+    if per.len() == frames as usize && frames > 1 {
+        for g in per {
+            match in_group(g, tags::PLANE_POSITION_SEQUENCE, tags::IMAGE_POSITION_PATIENT).filter(|v| v.len() == 3) {
+                Some(v) => positions.push([v[0], v[1], v[2]]),
+                None => {
+                    positions.clear();
+                    break;
+                }
+            }
+        }
+    } else if frames == 1 {
+        if let Some(v) = fs(&obj, tags::IMAGE_POSITION_PATIENT).filter(|v| v.len() == 3) {
+            positions.push([v[0], v[1], v[2]]);
+        }
+    }
+    let pvt = tags::PIXEL_VALUE_TRANSFORMATION_SEQUENCE;
+    let slope = group(pvt, tags::RESCALE_SLOPE).and_then(|v| v.first().copied()).unwrap_or(1.0);
+    let inter = group(pvt, tags::RESCALE_INTERCEPT).and_then(|v| v.first().copied()).unwrap_or(0.0);
+    Ok(Some(Header {
+        path: path.to_path_buf(),
+        series: s(&obj, tags::SERIES_INSTANCE_UID).unwrap_or_default(),
+        instance: int(&obj, tags::INSTANCE_NUMBER).unwrap_or(0),
+        rows: rows as usize,
+        cols: cols as usize,
+        frames: frames as usize,
+        bits: bits as u16,
+        stored_bits: stored_bits as u16,
+        signed: int(&obj, tags::PIXEL_REPRESENTATION) == Some(1),
+        iop,
+        spacing,
+        positions,
+        slope,
+        inter,
+        between,
+    }))
+}
+
+fn walk(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<()> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    entries.sort();
+    for p in entries {
+        if out.len() >= MAX_FILES {
+            return Err(Error::file(dir, format!("more than {MAX_FILES} files: point voxcast at the series folder")));
+        }
+        if p.is_dir() {
+            if depth < 4 {
+                walk(&p, depth + 1, out)?;
+            }
+        } else if p.file_name().is_some_and(|n| n != "DICOMDIR" && !n.to_string_lossy().starts_with('.')) {
+            out.push(p);
+        }
+    }
+    Ok(())
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Reads a DICOM series from a folder or a single (multi-frame) file.
+pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
+    let mut files = Vec::new();
+    if path.is_dir() {
+        walk(path, 0, &mut files)?;
+    } else {
+        files.push(path.to_path_buf());
+    }
+    let heads: Vec<Result<Option<Header>>> = files.par_iter().map(|f| header(f)).collect();
+    let mut all = Vec::new();
+    for h in heads {
+        if let Some(h) = h? {
+            all.push(h);
+        }
+    }
+    if all.is_empty() {
+        return Err(Error::file(path, "no DICOM image files found"));
+    }
+    let mut warnings = Vec::new();
+    // group by series
+    let mut series: Vec<(String, usize)> = Vec::new();
+    for h in &all {
+        match series.iter_mut().find(|(s, _)| *s == h.series) {
+            Some(e) => e.1 += h.frames,
+            None => series.push((h.series.clone(), h.frames)),
+        }
+    }
+    let chosen = match &opts.series {
+        Some(uid) => series.iter().find(|(s, _)| s == uid).map(|s| s.0.clone()).ok_or_else(|| {
+            Error::file(path, format!("SeriesInstanceUID: {uid} not found; series here: {}", series.iter().map(|s| s.0.as_str()).collect::<Vec<_>>().join(", ")))
+        })?,
+        None => {
+            series.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+            if series.len() > 1 {
+                warnings.push(format!(
+                    "{} series in {}: loading {} ({} slices); others: {}",
+                    series.len(),
+                    path.display(),
+                    series[0].0,
+                    series[0].1,
+                    series[1..].iter().map(|s| format!("{} ({})", s.0, s.1)).collect::<Vec<_>>().join(", ")
+                ));
+            }
+            series[0].0.clone()
+        }
+    };
+    let hs: Vec<Header> = all.into_iter().filter(|h| h.series == chosen).collect();
+    let first = &hs[0];
+    for h in &hs[1..] {
+        if (h.rows, h.cols, h.bits, h.signed) != (first.rows, first.cols, first.bits, first.signed) {
+            return Err(Error::file(&h.path, format!("Rows/Columns/BitsAllocated: {}×{} {}-bit differs from {} in the same series", h.cols, h.rows, h.bits, first.path.display())));
+        }
+        let same_iop = match (h.iop, first.iop) {
+            (Some(a), Some(b)) => (0..6).all(|i| (a[i] - b[i]).abs() < 1e-3),
+            (None, None) => true,
+            _ => false,
+        };
+        if !same_iop {
+            return Err(Error::file(&h.path, format!("ImageOrientationPatient differs from {} in the same series", first.path.display())));
+        }
+    }
+    let (rows, cols) = (first.rows, first.cols);
+    let iop = first.iop;
+    let ps = first.spacing;
+    if ps.is_none() {
+        warnings.push("PixelSpacing missing: 1 mm assumed".into());
+    }
+    let [row_sp, col_sp] = ps.unwrap_or([1.0, 1.0]);
+    // one entry per slice: (header index, frame, position)
+    let mut slices: Vec<(usize, usize, Option<[f64; 3]>)> = Vec::new();
+    for (hi, h) in hs.iter().enumerate() {
+        for f in 0..h.frames {
+            slices.push((hi, f, h.positions.get(f).copied()));
+        }
+    }
+    let n = slices.len();
+    let (u, v) = match iop {
+        Some(o) => ([o[0], o[1], o[2]], [o[3], o[4], o[5]]),
+        None => ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+    };
+    let normal = cross(u, v);
+    if !(norm(normal) > 0.5) {
+        return Err(Error::file(&first.path, format!("ImageOrientationPatient: {:?} is not two perpendicular unit vectors", iop)));
+    }
+    let positioned = slices.iter().all(|s| s.2.is_some()) && iop.is_some();
+    let mut k_axis = [normal[0] * first.between.unwrap_or(1.0), normal[1] * first.between.unwrap_or(1.0), normal[2] * first.between.unwrap_or(1.0)];
+    let mut origin = first.positions.first().copied().unwrap_or([0.0; 3]);
+    if positioned && n > 1 {
+        let proj = |s: &(usize, usize, Option<[f64; 3]>)| s.2.map_or(0.0, |p| dot(p, normal));
+        slices.sort_by(|a, b| proj(a).total_cmp(&proj(b)));
+        let z: Vec<f64> = slices.iter().map(proj).collect();
+        let mean = (z[n - 1] - z[0]) / (n - 1) as f64;
+        let name = |i: usize| hs[slices[i].0].path.file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default();
+        for i in 1..n {
+            if z[i] - z[i - 1] < 1e-3 * mean.abs().max(1e-3) {
+                return Err(Error::file(
+                    path,
+                    format!("ImagePositionPatient: slices {} and {} are at the same position (several acquisitions in one series?)", name(i - 1), name(i)),
+                ));
+            }
+        }
+        let (mut worst, mut at) = (0.0f64, 1);
+        for i in 1..n {
+            let dev = ((z[i] - z[i - 1]) - mean).abs();
+            if dev > worst {
+                (worst, at) = (dev, i);
+            }
+        }
+        if worst > GAP_TOLERANCE * mean {
+            return Err(Error::file(
+                path,
+                format!(
+                    "ImagePositionPatient: irregular slice spacing: the gap between {} and {} is {:.4} mm, the mean is {:.4} mm (more than {}% apart: missing slices?); voxcast does not resample",
+                    name(at - 1),
+                    name(at),
+                    z[at] - z[at - 1],
+                    mean,
+                    GAP_TOLERANCE * 100.0
+                ),
+            ));
+        }
+        if worst > 1e-4 * mean {
+            warnings.push(format!("slice gaps vary by up to {:.3} mm around {:.4} mm: loaded at the mean spacing", worst, mean));
+        }
+        let (p0, p1) = (slices[0].2.unwrap_or_default(), slices[n - 1].2.unwrap_or_default());
+        k_axis = sub(p1, p0).map(|c| c / (n - 1) as f64);
+        origin = p0;
+        let cos = dot(k_axis, normal) / norm(k_axis);
+        if cos < (0.1f64).to_radians().cos() {
+            warnings.push(format!("slice positions step {:.2}° off the slice normal (gantry tilt): the affine is sheared", cos.clamp(-1.0, 1.0).acos().to_degrees()));
+        }
+    } else if n > 1 {
+        slices.sort_by_key(|s| (hs[s.0].instance, s.1));
+        warnings.push(format!(
+            "no slice positions: slices ordered by InstanceNumber/frame, spacing {} ({}), not oriented",
+            norm(k_axis),
+            if first.between.is_some() { "SpacingBetweenSlices" } else { "1 assumed" }
+        ));
+    }
+    let dims = [cols, rows, n];
+    let count = crate::decode::voxel_count(&dims, path, "Rows/Columns/slices")?;
+    let axes = [u.map(|c| c * col_sp), v.map(|c| c * row_sp), k_axis];
+    let grid = geom::grid_from_axes(dims, axes, origin, path, "ImageOrientationPatient/ImagePositionPatient")?;
+
+    // decode every file (in parallel), each checked against its header
+    let sc = match (first.bits, first.signed) {
+        (8, false) => Scalar::U8,
+        (8, true) => Scalar::I8,
+        (16, false) => Scalar::U16,
+        (16, true) => Scalar::I16,
+        (32, false) => Scalar::U32,
+        _ => Scalar::I32,
+    };
+    let frame_bytes = rows * cols * sc.size();
+    let decoded: Vec<Result<Vec<u8>>> = hs.par_iter().map(|h| pixels(h, frame_bytes)).collect();
+    let decoded: Vec<Vec<u8>> = decoded.into_iter().collect::<Result<_>>()?;
+    let mut buf = Buf::zeroed(sc, count, path)?;
+    {
+        let dst = buf.bytes_mut();
+        for (k, (hi, f, _)) in slices.iter().enumerate() {
+            dst[k * frame_bytes..(k + 1) * frame_bytes].copy_from_slice(&decoded[*hi][f * frame_bytes..(f + 1) * frame_bytes]);
+        }
+    }
+    drop(decoded);
+    buf.to_native(Endian::Little);
+    mask_bits(&mut buf, first.stored_bits, first.bits);
+    let same_rescale = hs.iter().all(|h| h.slope == first.slope && h.inter == first.inter);
+    let mut w2 = Vec::new();
+    let data = buf.finish(&mut w2);
+    let (data, rescale) = if same_rescale {
+        crate::rescale::apply(data, first.slope, first.inter)
+    } else {
+        warnings.push("slices have different RescaleSlope/Intercept: each applied, float32".into());
+        per_slice_rescale(data, &slices, &hs, rows * cols)
+    };
+    let volume = crate::make_volume(grid, data, path)?;
+    Ok(Loaded { volume, oriented: positioned || (iop.is_some() && n == 1 && !first.positions.is_empty()), stored_type: sc.name().into(), rescale, warnings })
+}
+
+/// The decoded little-endian pixel bytes of one file, all frames.
+fn pixels(h: &Header, frame_bytes: usize) -> Result<Vec<u8>> {
+    let obj = dicom_object::open_file(&h.path).map_err(|e| Error::file(&h.path, format!("DICOM: {e}")))?;
+    let ts = obj.meta().transfer_syntax().trim_end_matches('\0').to_string();
+    if ts.starts_with("1.2.840.10008.1.2.4.80") || ts.starts_with("1.2.840.10008.1.2.4.81") {
+        return Err(Error::file(&h.path, "TransferSyntaxUID: JPEG-LS is not supported (its decoder, CharLS, is C++); convert the series, e.g. with gdcmconv --raw"));
+    }
+    let px = obj.decode_pixel_data().map_err(|e| Error::file(&h.path, format!("PixelData ({ts}): {e}")))?;
+    let data = px.data();
+    let need = frame_bytes * h.frames;
+    if data.len() < need {
+        return Err(Error::file(&h.path, format!("PixelData: {} bytes decoded, {} frames of {}×{} need {need}", data.len(), h.frames, h.cols, h.rows)));
+    }
+    Ok(data[..need].to_vec())
+}
+
+/// Clears bits above BitsStored (unsigned) or sign-extends from it (signed).
+fn mask_bits(b: &mut Buf, stored: u16, alloc: u16) {
+    if stored >= alloc {
+        return;
+    }
+    let sh = alloc - stored;
+    match b {
+        Buf::U8(v) => v.iter_mut().for_each(|x| *x &= (1u8 << stored) - 1),
+        Buf::I8(v) => v.iter_mut().for_each(|x| *x = (*x << sh) >> sh),
+        Buf::U16(v) => v.iter_mut().for_each(|x| *x &= (1u16 << stored) - 1),
+        Buf::I16(v) => v.iter_mut().for_each(|x| *x = (*x << sh) >> sh),
+        Buf::U32(v) => v.iter_mut().for_each(|x| *x &= (1u32 << stored) - 1),
+        Buf::I32(v) => v.iter_mut().for_each(|x| *x = (*x << sh) >> sh),
+        _ => {}
+    }
+}
+
+fn per_slice_rescale(data: voxcast::VoxelData, slices: &[(usize, usize, Option<[f64; 3]>)], hs: &[Header], per: usize) -> (voxcast::VoxelData, Option<crate::Rescale>) {
+    let mut out = vec![0f32; data.len()];
+    for (k, (hi, _, _)) in slices.iter().enumerate() {
+        let (m, b) = (hs[*hi].slope, hs[*hi].inter);
+        for i in k * per..(k + 1) * per {
+            out[i] = (data.get_f32(i) as f64 * m + b) as f32;
+        }
+    }
+    (voxcast::volume::IntoVoxelData::into_voxel_data(voxcast::Voxels::from_vec(out)), None)
 }

@@ -196,6 +196,13 @@ impl Renderer {
         }
     }
 
+    /// Renders one frame reconstructing with `field` instead of the scene's filter (an
+    /// analytic field, say, as the reference that filters are measured against). The field
+    /// is addressed in this volume's grid indices.
+    pub fn render_field<F: Field>(&self, field: &F) -> Frame {
+        self.render_with(field, &WholeRay, None)
+    }
+
     fn render_with<F: Field, I: IntervalIterator>(&self, field: &F, intervals: &I, progress: Option<Progress>) -> Frame {
         let (w, h) = (self.camera.width, self.camera.height);
         let tiles_x = w.div_ceil(TILE);
@@ -289,3 +296,6 @@ fn jitter(seed: u64, x: u32, y: u32) -> f32 {
     z ^= z >> 31;
     (z >> 40) as f32 / (1u64 << 24) as f32
 }
+
+#[cfg(test)]
+mod tests;

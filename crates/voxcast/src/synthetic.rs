@@ -66,6 +66,37 @@ impl Generator {
     }
 }
 
+/// A generator evaluated exactly at every position (no reconstruction error): the reference
+/// that reconstruction filters are measured against. Addressed in the grid indices of a
+/// `size`-point volume over [−1, 1]³, like the generated volume it stands for.
+pub struct AnalyticField {
+    generator: Generator,
+    dims: [usize; 3],
+    scale: [f32; 3],
+}
+
+impl AnalyticField {
+    /// The exact field of `generator` for a grid of `size` points (values as float32 data).
+    pub fn new(generator: Generator, size: [usize; 3]) -> AnalyticField {
+        AnalyticField { generator, dims: size, scale: [0, 1, 2].map(|a| 2.0 / (size[a] - 1) as f32) }
+    }
+}
+
+impl crate::sample::Field for AnalyticField {
+    fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    fn value(&self, p: glam::Vec3A) -> f32 {
+        let w = |a: usize| (-1.0 + p[a].clamp(0.0, (self.dims[a] - 1) as f32) * self.scale[a]) as f64;
+        self.generator.eval(w(0), w(1), w(2)) as f32
+    }
+
+    fn classified<C: Fn(f32) -> glam::Vec4>(&self, p: glam::Vec3A, classify: &C) -> glam::Vec4 {
+        classify(self.value(p))
+    }
+}
+
 /// The Marschner–Lobb signal ρ(x, y, z) with f_M = 6, α = 0.25.
 pub fn marschner_lobb(x: f64, y: f64, z: f64) -> f64 {
     use std::f64::consts::PI;
