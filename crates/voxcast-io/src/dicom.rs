@@ -2,9 +2,10 @@
 //! slice), read with the dicom-rs crates.
 //!
 //! Policy:
-//! * Files are grouped by SeriesInstanceUID; the series asked for in
-//!   [`ReadOptions::series`] is loaded, else the one with the most slices (with a warning
-//!   naming the others). DICOMDIR and non-DICOM files are skipped.
+//! * Files are grouped by SeriesInstanceUID, and within a series by image size and
+//!   ImageOrientationPatient (a localizer series mixes planes); the series asked for in
+//!   [`ReadOptions::series`] is loaded, else the group with the most slices (with a warning
+//!   naming the others). DICOMDIR, non-DICOM and non-image files are skipped.
 //! * Slices (files, or frames of an enhanced multi-frame file with per-frame
 //!   PlanePositionSequence) are ordered by ImagePositionPatient projected on the slice normal
 //!   (row × column direction of ImageOrientationPatient). Spacing along k comes from those
@@ -59,27 +60,54 @@ struct Header {
 }
 
 fn s(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<String> {
-    obj.element_opt(t).ok().flatten().and_then(|e| e.to_str().ok()).map(|v| v.trim().trim_end_matches('\0').to_string())
+    obj.element_opt(t)
+        .ok()
+        .flatten()
+        .and_then(|e| e.to_str().ok())
+        .map(|v| v.trim().trim_end_matches('\0').to_string())
 }
 fn fs(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<Vec<f64>> {
-    obj.element_opt(t).ok().flatten().and_then(|e| e.to_multi_float64().ok()).filter(|v| v.iter().all(|x| x.is_finite()))
+    obj.element_opt(t)
+        .ok()
+        .flatten()
+        .and_then(|e| e.to_multi_float64().ok())
+        .filter(|v| v.iter().all(|x| x.is_finite()))
 }
 fn int(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<i64> {
-    obj.element_opt(t).ok().flatten().and_then(|e| e.to_int::<i64>().ok())
+    obj.element_opt(t)
+        .ok()
+        .flatten()
+        .and_then(|e| e.to_int::<i64>().ok())
 }
 fn items(obj: &InMemDicomObject, t: dicom_object::Tag) -> &[InMemDicomObject] {
-    obj.element_opt(t).ok().flatten().and_then(|e| e.items()).unwrap_or(&[])
+    obj.element_opt(t)
+        .ok()
+        .flatten()
+        .and_then(|e| e.items())
+        .unwrap_or(&[])
 }
 /// The first item of sequence `seq` in `obj` that holds `t`, searched as functional groups.
-fn in_group(obj: &InMemDicomObject, seq: dicom_object::Tag, t: dicom_object::Tag) -> Option<Vec<f64>> {
+fn in_group(
+    obj: &InMemDicomObject,
+    seq: dicom_object::Tag,
+    t: dicom_object::Tag,
+) -> Option<Vec<f64>> {
     items(obj, seq).iter().find_map(|i| fs(i, t))
 }
 
 fn header(path: &Path) -> Result<Option<Header>> {
-    let Ok(obj) = OpenFileOptions::new().read_until(tags::PIXEL_DATA).open_file(path) else {
+    let Ok(obj) = OpenFileOptions::new()
+        .read_until(tags::PIXEL_DATA)
+        .open_file(path)
+    else {
         return Ok(None); // not DICOM (or unreadable as such): skipped
     };
-    if obj.meta().media_storage_sop_class_uid().trim_end_matches('\0') == "1.2.840.10008.1.3.10" {
+    if obj
+        .meta()
+        .media_storage_sop_class_uid()
+        .trim_end_matches('\0')
+        == "1.2.840.10008.1.3.10"
+    {
         return Ok(None); // DICOMDIR
     }
     let e = |m: String| Error::file(path, m);
@@ -94,7 +122,9 @@ fn header(path: &Path) -> Result<Option<Header>> {
     }
     let samples = int(&obj, tags::SAMPLES_PER_PIXEL).unwrap_or(1);
     if samples != 1 {
-        return Err(e(format!("SamplesPerPixel: {samples}; voxcast renders greyscale series")));
+        return Err(e(format!(
+            "SamplesPerPixel: {samples}; voxcast renders greyscale series"
+        )));
     }
     let bits = int(&obj, tags::BITS_ALLOCATED).unwrap_or(16);
     if ![8, 16, 32].contains(&bits) {
@@ -104,15 +134,36 @@ fn header(path: &Path) -> Result<Option<Header>> {
     let shared = tags::SHARED_FUNCTIONAL_GROUPS_SEQUENCE;
     let per = items(&obj, tags::PER_FRAME_FUNCTIONAL_GROUPS_SEQUENCE);
     let group = |seq_item: dicom_object::Tag, t: dicom_object::Tag| -> Option<Vec<f64>> {
-        fs(&obj, t).or_else(|| items(&obj, shared).iter().find_map(|g| in_group(g, seq_item, t))).or_else(|| per.first().and_then(|g| in_group(g, seq_item, t)))
+        fs(&obj, t)
+            .or_else(|| {
+                items(&obj, shared)
+                    .iter()
+                    .find_map(|g| in_group(g, seq_item, t))
+            })
+            .or_else(|| per.first().and_then(|g| in_group(g, seq_item, t)))
     };
-    let iop = group(tags::PLANE_ORIENTATION_SEQUENCE, tags::IMAGE_ORIENTATION_PATIENT).filter(|v| v.len() == 6).map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]);
-    let spacing = group(tags::PIXEL_MEASURES_SEQUENCE, tags::PIXEL_SPACING).filter(|v| v.len() == 2 && v[0] > 0.0 && v[1] > 0.0).map(|v| [v[0], v[1]]);
-    let between = group(tags::PIXEL_MEASURES_SEQUENCE, tags::SPACING_BETWEEN_SLICES).and_then(|v| v.first().copied()).filter(|&x| x > 0.0);
+    let iop = group(
+        tags::PLANE_ORIENTATION_SEQUENCE,
+        tags::IMAGE_ORIENTATION_PATIENT,
+    )
+    .filter(|v| v.len() == 6)
+    .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]);
+    let spacing = group(tags::PIXEL_MEASURES_SEQUENCE, tags::PIXEL_SPACING)
+        .filter(|v| v.len() == 2 && v[0] > 0.0 && v[1] > 0.0)
+        .map(|v| [v[0], v[1]]);
+    let between = group(tags::PIXEL_MEASURES_SEQUENCE, tags::SPACING_BETWEEN_SLICES)
+        .and_then(|v| v.first().copied())
+        .filter(|&x| x > 0.0);
     let mut positions: Vec<[f64; 3]> = Vec::new();
     if per.len() == frames as usize && frames > 1 {
         for g in per {
-            match in_group(g, tags::PLANE_POSITION_SEQUENCE, tags::IMAGE_POSITION_PATIENT).filter(|v| v.len() == 3) {
+            match in_group(
+                g,
+                tags::PLANE_POSITION_SEQUENCE,
+                tags::IMAGE_POSITION_PATIENT,
+            )
+            .filter(|v| v.len() == 3)
+            {
                 Some(v) => positions.push([v[0], v[1], v[2]]),
                 None => {
                     positions.clear();
@@ -126,8 +177,12 @@ fn header(path: &Path) -> Result<Option<Header>> {
         }
     }
     let pvt = tags::PIXEL_VALUE_TRANSFORMATION_SEQUENCE;
-    let slope = group(pvt, tags::RESCALE_SLOPE).and_then(|v| v.first().copied()).unwrap_or(1.0);
-    let inter = group(pvt, tags::RESCALE_INTERCEPT).and_then(|v| v.first().copied()).unwrap_or(0.0);
+    let slope = group(pvt, tags::RESCALE_SLOPE)
+        .and_then(|v| v.first().copied())
+        .unwrap_or(1.0);
+    let inter = group(pvt, tags::RESCALE_INTERCEPT)
+        .and_then(|v| v.first().copied())
+        .unwrap_or(0.0);
     Ok(Some(Header {
         path: path.to_path_buf(),
         series: s(&obj, tags::SERIES_INSTANCE_UID).unwrap_or_default(),
@@ -148,17 +203,26 @@ fn header(path: &Path) -> Result<Option<Header>> {
 }
 
 fn walk(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<()> {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
     entries.sort();
     for p in entries {
         if out.len() >= MAX_FILES {
-            return Err(Error::file(dir, format!("more than {MAX_FILES} files: point voxcast at the series folder")));
+            return Err(Error::file(
+                dir,
+                format!("more than {MAX_FILES} files: point voxcast at the series folder"),
+            ));
         }
         if p.is_dir() {
             if depth < 4 {
                 walk(&p, depth + 1, out)?;
             }
-        } else if p.file_name().is_some_and(|n| n != "DICOMDIR" && !n.to_string_lossy().starts_with('.')) {
+        } else if p
+            .file_name()
+            .is_some_and(|n| n != "DICOMDIR" && !n.to_string_lossy().starts_with('.'))
+        {
             out.push(p);
         }
     }
@@ -172,7 +236,11 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
@@ -188,47 +256,96 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     }
     let heads: Vec<Result<Option<Header>>> = files.par_iter().map(|f| header(f)).collect();
     let mut all = Vec::new();
+    let mut skipped: Vec<Error> = Vec::new();
     for h in heads {
-        if let Some(h) = h? {
-            all.push(h);
+        match h {
+            Ok(Some(h)) => all.push(h),
+            Ok(None) => {}
+            // in a folder, a file that is not a usable image (a report, a broken file) is
+            // skipped; a missing slice of the series then shows as a gap
+            Err(e) if path.is_dir() => skipped.push(e),
+            Err(e) => return Err(e),
         }
     }
     if all.is_empty() {
-        return Err(Error::file(path, "no DICOM image files found"));
+        return Err(match skipped.into_iter().next() {
+            Some(e) => e,
+            None => Error::file(path, "no DICOM image files found"),
+        });
     }
     let mut warnings = Vec::new();
-    // group by series
-    let mut series: Vec<(String, usize)> = Vec::new();
+    if let Some(e) = skipped.first() {
+        warnings.push(format!("{} DICOM files skipped, e.g. {e}", skipped.len()));
+    }
+    // Group by series, and within a series by image size and orientation (as GDCM does): a
+    // localizer series holds planes of several orientations, which are no volume together.
+    let key = |h: &Header| {
+        format!(
+            "{} {}x{} {:?}",
+            h.series,
+            h.cols,
+            h.rows,
+            h.iop.map(|o| o.map(|x| (x * 1000.0).round() as i64))
+        )
+    };
+    let mut groups: Vec<(String, String, usize)> = Vec::new(); // (key, uid, slices)
     for h in &all {
-        match series.iter_mut().find(|(s, _)| *s == h.series) {
-            Some(e) => e.1 += h.frames,
-            None => series.push((h.series.clone(), h.frames)),
+        let k = key(h);
+        match groups.iter_mut().find(|g| g.0 == k) {
+            Some(g) => g.2 += h.frames,
+            None => groups.push((k, h.series.clone(), h.frames)),
         }
     }
-    let chosen = match &opts.series {
-        Some(uid) => series.iter().find(|(s, _)| s == uid).map(|s| s.0.clone()).ok_or_else(|| {
-            Error::file(path, format!("SeriesInstanceUID: {uid} not found; series here: {}", series.iter().map(|s| s.0.as_str()).collect::<Vec<_>>().join(", ")))
-        })?,
-        None => {
-            series.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-            if series.len() > 1 {
-                warnings.push(format!(
-                    "{} series in {}: loading {} ({} slices); others: {}",
-                    series.len(),
-                    path.display(),
-                    series[0].0,
-                    series[0].1,
-                    series[1..].iter().map(|s| format!("{} ({})", s.0, s.1)).collect::<Vec<_>>().join(", ")
-                ));
-            }
-            series[0].0.clone()
-        }
+    groups.sort_by(|a, b| b.2.cmp(&a.2).then(a.0.cmp(&b.0)));
+    let candidates: Vec<&(String, String, usize)> = match &opts.series {
+        Some(uid) => groups.iter().filter(|g| &g.1 == uid).collect(),
+        None => groups.iter().collect(),
     };
-    let hs: Vec<Header> = all.into_iter().filter(|h| h.series == chosen).collect();
+    let Some(chosen) = candidates.first() else {
+        let uids: Vec<&str> = groups.iter().map(|g| g.1.as_str()).collect();
+        return Err(Error::file(
+            path,
+            format!(
+                "SeriesInstanceUID: {} not found; series here: {}",
+                opts.series.as_deref().unwrap_or(""),
+                uids.join(", ")
+            ),
+        ));
+    };
+    let chosen = chosen.0.clone();
+    if groups.len() > 1 {
+        warnings.push(format!(
+            "{} series (or orientations within one) in {}: loading {} ({} slices); others: {}",
+            groups.len(),
+            path.display(),
+            groups
+                .iter()
+                .find(|g| g.0 == chosen)
+                .map_or("", |g| g.1.as_str()),
+            groups.iter().find(|g| g.0 == chosen).map_or(0, |g| g.2),
+            groups
+                .iter()
+                .filter(|g| g.0 != chosen)
+                .map(|g| format!("{} ({})", g.1, g.2))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    let hs: Vec<Header> = all.into_iter().filter(|h| key(h) == chosen).collect();
     let first = &hs[0];
     for h in &hs[1..] {
-        if (h.rows, h.cols, h.bits, h.signed) != (first.rows, first.cols, first.bits, first.signed) {
-            return Err(Error::file(&h.path, format!("Rows/Columns/BitsAllocated: {}×{} {}-bit differs from {} in the same series", h.cols, h.rows, h.bits, first.path.display())));
+        if (h.rows, h.cols, h.bits, h.signed) != (first.rows, first.cols, first.bits, first.signed)
+        {
+            return Err(Error::file(
+                &h.path,
+                format!(
+                    "Rows/Columns/BitsAllocated: {}×{} {}-bit differs from {} in the same series",
+                    h.cols,
+                    h.rows,
+                    h.bits,
+                    first.path.display()
+                ),
+            ));
         }
         let same_iop = match (h.iop, first.iop) {
             (Some(a), Some(b)) => (0..6).all(|i| (a[i] - b[i]).abs() < 1e-3),
@@ -236,7 +353,13 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
             _ => false,
         };
         if !same_iop {
-            return Err(Error::file(&h.path, format!("ImageOrientationPatient differs from {} in the same series", first.path.display())));
+            return Err(Error::file(
+                &h.path,
+                format!(
+                    "ImageOrientationPatient differs from {} in the same series",
+                    first.path.display()
+                ),
+            ));
         }
     }
     let (rows, cols) = (first.rows, first.cols);
@@ -260,17 +383,33 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     };
     let normal = cross(u, v);
     if !(norm(normal) > 0.5) {
-        return Err(Error::file(&first.path, format!("ImageOrientationPatient: {:?} is not two perpendicular unit vectors", iop)));
+        return Err(Error::file(
+            &first.path,
+            format!(
+                "ImageOrientationPatient: {:?} is not two perpendicular unit vectors",
+                iop
+            ),
+        ));
     }
     let positioned = slices.iter().all(|s| s.2.is_some()) && iop.is_some();
-    let mut k_axis = [normal[0] * first.between.unwrap_or(1.0), normal[1] * first.between.unwrap_or(1.0), normal[2] * first.between.unwrap_or(1.0)];
+    let mut k_axis = [
+        normal[0] * first.between.unwrap_or(1.0),
+        normal[1] * first.between.unwrap_or(1.0),
+        normal[2] * first.between.unwrap_or(1.0),
+    ];
     let mut origin = first.positions.first().copied().unwrap_or([0.0; 3]);
     if positioned && n > 1 {
         let proj = |s: &(usize, usize, Option<[f64; 3]>)| s.2.map_or(0.0, |p| dot(p, normal));
         slices.sort_by(|a, b| proj(a).total_cmp(&proj(b)));
         let z: Vec<f64> = slices.iter().map(proj).collect();
         let mean = (z[n - 1] - z[0]) / (n - 1) as f64;
-        let name = |i: usize| hs[slices[i].0].path.file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default();
+        let name = |i: usize| {
+            hs[slices[i].0]
+                .path
+                .file_name()
+                .map(|f| f.to_string_lossy().to_string())
+                .unwrap_or_default()
+        };
         for i in 1..n {
             if z[i] - z[i - 1] < 1e-3 * mean.abs().max(1e-3) {
                 return Err(Error::file(
@@ -300,9 +439,15 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
             ));
         }
         if worst > 1e-4 * mean {
-            warnings.push(format!("slice gaps vary by up to {:.3} mm around {:.4} mm: loaded at the mean spacing", worst, mean));
+            warnings.push(format!(
+                "slice gaps vary by up to {:.3} mm around {:.4} mm: loaded at the mean spacing",
+                worst, mean
+            ));
         }
-        let (p0, p1) = (slices[0].2.unwrap_or_default(), slices[n - 1].2.unwrap_or_default());
+        let (p0, p1) = (
+            slices[0].2.unwrap_or_default(),
+            slices[n - 1].2.unwrap_or_default(),
+        );
         k_axis = sub(p1, p0).map(|c| c / (n - 1) as f64);
         origin = p0;
         let cos = dot(k_axis, normal) / norm(k_axis);
@@ -320,7 +465,13 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let dims = [cols, rows, n];
     let count = crate::decode::voxel_count(&dims, path, "Rows/Columns/slices")?;
     let axes = [u.map(|c| c * col_sp), v.map(|c| c * row_sp), k_axis];
-    let grid = geom::grid_from_axes(dims, axes, origin, path, "ImageOrientationPatient/ImagePositionPatient")?;
+    let grid = geom::grid_from_axes(
+        dims,
+        axes,
+        origin,
+        path,
+        "ImageOrientationPatient/ImagePositionPatient",
+    )?;
 
     // decode every file (in parallel), each checked against its header
     let sc = match (first.bits, first.signed) {
@@ -338,13 +489,16 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     {
         let dst = buf.bytes_mut();
         for (k, (hi, f, _)) in slices.iter().enumerate() {
-            dst[k * frame_bytes..(k + 1) * frame_bytes].copy_from_slice(&decoded[*hi][f * frame_bytes..(f + 1) * frame_bytes]);
+            dst[k * frame_bytes..(k + 1) * frame_bytes]
+                .copy_from_slice(&decoded[*hi][f * frame_bytes..(f + 1) * frame_bytes]);
         }
     }
     drop(decoded);
     buf.to_native(Endian::Little);
     mask_bits(&mut buf, first.stored_bits, first.bits);
-    let same_rescale = hs.iter().all(|h| h.slope == first.slope && h.inter == first.inter);
+    let same_rescale = hs
+        .iter()
+        .all(|h| h.slope == first.slope && h.inter == first.inter);
     let mut w2 = Vec::new();
     let data = buf.finish(&mut w2);
     let (data, rescale) = if same_rescale {
@@ -354,21 +508,43 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         per_slice_rescale(data, &slices, &hs, rows * cols)
     };
     let volume = crate::make_volume(grid, data, path)?;
-    Ok(Loaded { volume, oriented: positioned || (iop.is_some() && n == 1 && !first.positions.is_empty()), stored_type: sc.name().into(), rescale, warnings })
+    Ok(Loaded {
+        volume,
+        oriented: positioned || (iop.is_some() && n == 1 && !first.positions.is_empty()),
+        stored_type: sc.name().into(),
+        rescale,
+        warnings,
+    })
 }
 
 /// The decoded little-endian pixel bytes of one file, all frames.
 fn pixels(h: &Header, frame_bytes: usize) -> Result<Vec<u8>> {
-    let obj = dicom_object::open_file(&h.path).map_err(|e| Error::file(&h.path, format!("DICOM: {e}")))?;
-    let ts = obj.meta().transfer_syntax().trim_end_matches('\0').to_string();
+    let obj = dicom_object::open_file(&h.path)
+        .map_err(|e| Error::file(&h.path, format!("DICOM: {e}")))?;
+    let ts = obj
+        .meta()
+        .transfer_syntax()
+        .trim_end_matches('\0')
+        .to_string();
     if ts.starts_with("1.2.840.10008.1.2.4.80") || ts.starts_with("1.2.840.10008.1.2.4.81") {
         return Err(Error::file(&h.path, "TransferSyntaxUID: JPEG-LS is not supported (its decoder, CharLS, is C++); convert the series, e.g. with gdcmconv --raw"));
     }
-    let px = obj.decode_pixel_data().map_err(|e| Error::file(&h.path, format!("PixelData ({ts}): {e}")))?;
+    let px = obj
+        .decode_pixel_data()
+        .map_err(|e| Error::file(&h.path, format!("PixelData ({ts}): {e}")))?;
     let data = px.data();
     let need = frame_bytes * h.frames;
     if data.len() < need {
-        return Err(Error::file(&h.path, format!("PixelData: {} bytes decoded, {} frames of {}×{} need {need}", data.len(), h.frames, h.cols, h.rows)));
+        return Err(Error::file(
+            &h.path,
+            format!(
+                "PixelData: {} bytes decoded, {} frames of {}×{} need {need}",
+                data.len(),
+                h.frames,
+                h.cols,
+                h.rows
+            ),
+        ));
     }
     Ok(data[..need].to_vec())
 }
@@ -390,7 +566,12 @@ fn mask_bits(b: &mut Buf, stored: u16, alloc: u16) {
     }
 }
 
-fn per_slice_rescale(data: voxcast::VoxelData, slices: &[(usize, usize, Option<[f64; 3]>)], hs: &[Header], per: usize) -> (voxcast::VoxelData, Option<crate::Rescale>) {
+fn per_slice_rescale(
+    data: voxcast::VoxelData,
+    slices: &[(usize, usize, Option<[f64; 3]>)],
+    hs: &[Header],
+    per: usize,
+) -> (voxcast::VoxelData, Option<crate::Rescale>) {
     let mut out = vec![0f32; data.len()];
     for (k, (hi, _, _)) in slices.iter().enumerate() {
         let (m, b) = (hs[*hi].slope, hs[*hi].inter);
@@ -398,5 +579,8 @@ fn per_slice_rescale(data: voxcast::VoxelData, slices: &[(usize, usize, Option<[
             out[i] = (data.get_f32(i) as f64 * m + b) as f32;
         }
     }
-    (voxcast::volume::IntoVoxelData::into_voxel_data(voxcast::Voxels::from_vec(out)), None)
+    (
+        voxcast::volume::IntoVoxelData::into_voxel_data(voxcast::Voxels::from_vec(out)),
+        None,
+    )
 }

@@ -259,3 +259,214 @@ fn cryo_em_map() {
         g.origin
     );
 }
+
+/// The values pydicom (with pylibjpeg for JPEG 2000) gives for MR_small in every syntax.
+const MR_SMALL: [([usize; 3], f64); 5] = [
+    ([0, 0, 0], 905.0),
+    ([63, 63, 0], 862.0),
+    ([32, 32, 0], 182.0),
+    ([21, 42, 0], 230.0),
+    ([63, 0, 0], 328.0),
+];
+const EMRI: [([usize; 3], f64); 5] = [
+    ([0, 0, 0], 31.0),
+    ([63, 63, 9], 147.0),
+    ([32, 32, 5], 66.0),
+    ([21, 42, 2], 192.0),
+    ([63, 0, 5], 12.0),
+];
+
+#[test]
+fn ct_chest_dicom_series_jpeg2000() {
+    let Some(f) = load("ct-chest/example_ct_dicom") else {
+        return;
+    };
+    assert_eq!(f.format, Format::Dicom);
+    // uint16 stored, intercept -1024: int16 Hounsfield units
+    check(
+        &f,
+        [512, 512, 20],
+        VoxelType::I16,
+        &[
+            ([0, 0, 0], -1024.0),
+            ([511, 511, 19], -1024.0),
+            ([256, 256, 10], -47.0),
+            ([170, 341, 5], 68.0),
+            ([511, 0, 10], -1024.0),
+        ],
+        -1024.0,
+        1839.0,
+        -624.1259267807006,
+    );
+    // spacing from the positions (2 mm), not SliceThickness (3 mm); SimpleITK's affine
+    assert_affine(
+        &f,
+        [
+            [0.9765625, 0.0, 0.0, -249.51171875],
+            [0.0, 0.9765625, 0.0, -437.51171875],
+            [0.0, 0.0, 2.0, -804.5],
+        ],
+        1e-9,
+    );
+    assert_eq!(f.orientation(), "LPS, axial");
+    let r = f.rescale.unwrap();
+    assert_eq!(
+        (r.slope, r.intercept, r.stored, r.result),
+        (1.0, -1024.0, VoxelType::U16, VoxelType::I16)
+    );
+}
+
+#[test]
+fn dicom_gap_policy_on_the_ct_series() {
+    let Some(src) = data("ct-chest/example_ct_dicom") else {
+        return;
+    };
+    let mut files: Vec<_> = std::fs::read_dir(&src)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    let tmp = std::env::temp_dir().join(format!("voxcast-gap-{}", std::process::id()));
+    // one slice missing: a 4 mm gap among 2 mm ones is refused, naming the files
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).unwrap();
+    for (i, f) in files.iter().enumerate() {
+        if i != 7 {
+            std::fs::copy(f, tmp.join(f.file_name().unwrap())).unwrap();
+        }
+    }
+    let e = read(&tmp, &ReadOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("irregular") && e.contains("4.0000 mm"), "{e}");
+    // positions jittered by ±0.02 mm (1 %): loads at the mean spacing with a warning
+    use dicom_core::{DataElement, PrimitiveValue, VR};
+    for (i, f) in files.iter().enumerate() {
+        let mut o = dicom_object::open_file(f).unwrap();
+        let p = o
+            .element(dicom_dictionary_std::tags::IMAGE_POSITION_PATIENT)
+            .unwrap()
+            .to_multi_float64()
+            .unwrap();
+        let jitter = if i % 2 == 0 { 0.02 } else { -0.02 };
+        let v = format!(
+            "{}\\{}\\{}",
+            p[0],
+            p[1],
+            p[2] + if i == 0 || i == files.len() - 1 {
+                0.0
+            } else {
+                jitter
+            }
+        );
+        o.put(DataElement::new(
+            dicom_dictionary_std::tags::IMAGE_POSITION_PATIENT,
+            VR::DS,
+            PrimitiveValue::from(v),
+        ));
+        o.write_to_file(tmp.join(f.file_name().unwrap())).unwrap();
+    }
+    let f = read(&tmp, &ReadOptions::default()).unwrap();
+    assert_eq!(f.volume.grid().dims[2], 20);
+    assert!((f.volume.grid().spacing[2] - 2.0).abs() < 1e-9);
+    assert!(
+        f.warnings.iter().any(|w| w.contains("gaps vary")),
+        "{:?}",
+        f.warnings
+    );
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+#[test]
+fn dicom_small_single_files_every_syntax() {
+    for name in [
+        "MR_small.dcm",
+        "MR_small_RLE.dcm",
+        "MR_small_jp2klossless.dcm",
+        "MR_small_bigendian.dcm",
+    ] {
+        let Some(f) = load(&format!("dicom-small/{name}")) else {
+            return;
+        };
+        check(
+            &f,
+            [64, 64, 1],
+            VoxelType::I16,
+            &MR_SMALL,
+            127.0,
+            2145.0,
+            518.88134765625,
+        );
+        let g = f.volume.grid();
+        assert_eq!(g.spacing[0], 0.3125, "{name}");
+        assert_eq!(g.origin, [-83.9063, -91.2, 6.6406], "{name}");
+    }
+    let Some(f) = load("dicom-small/CT_small.dcm") else {
+        return;
+    };
+    check(
+        &f,
+        [128, 128, 1],
+        VoxelType::I16,
+        &[
+            ([0, 0, 0], -849.0),
+            ([127, 127, 0], -115.0),
+            ([64, 64, 0], 904.0),
+            ([42, 85, 0], 47.0),
+            ([127, 0, 0], -808.0),
+        ],
+        -896.0,
+        1167.0,
+        -119.0738525390625,
+    );
+    assert!((f.volume.grid().spacing[0] - 0.661468).abs() < 1e-9);
+}
+
+#[test]
+fn dicom_small_multiframe_every_syntax() {
+    for name in [
+        "emri_small.dcm",
+        "emri_small_RLE.dcm",
+        "emri_small_big_endian.dcm",
+        "emri_small_jpeg_2k_lossless.dcm",
+    ] {
+        let Some(f) = load(&format!("dicom-small/{name}")) else {
+            return;
+        };
+        check(
+            &f,
+            [64, 64, 10],
+            VoxelType::U16,
+            &EMRI,
+            0.0,
+            467.0,
+            109.69912109375,
+        );
+        // no positions or pixel spacing in these files: SpacingBetweenSlices 1.2 along k
+        assert!((f.volume.grid().spacing[2] - 1.2).abs() < 1e-9, "{name}");
+        assert!(!f.oriented);
+    }
+    if let Some(p) = data("dicom-small/emri_small_jpeg_ls_lossless.dcm") {
+        let e = read(&p, &ReadOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("JPEG-LS"), "{e}");
+    }
+}
+
+#[test]
+fn dicomdir_folder_picks_the_largest_series() {
+    let Some(f) = load("dicom-small/dicomdirtests") else {
+        return;
+    };
+    assert_eq!(f.format, Format::Dicom);
+    assert!(
+        f.warnings.iter().any(|w| w.contains("series")),
+        "{:?}",
+        f.warnings
+    );
+    // the 5-slice CT "SmartScore" series at 2.5 mm (the 7-file MR series mixes orientations
+    // and the 4-slice CT2 series has a 200 mm gap)
+    assert_eq!(f.volume.grid().dims[2], 5);
+    assert!(
+        (f.volume.grid().spacing[2] - 2.5).abs() < 1e-6,
+        "{:?}",
+        f.volume.grid()
+    );
+}
