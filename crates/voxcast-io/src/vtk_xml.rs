@@ -1,5 +1,6 @@
 //! VTK XML image data (`.vti`): one piece, one-component point scalars (the array named by
-//! `PointData Scalars=`, else the first one-component array), `ascii`, inline `binary`
+//! `PointData Scalars=`, else the first one-component array; a file with cell data only loads
+//! as the grid of cell centres, one fewer point per axis, origin moved half a cell), `ascii`, inline `binary`
 //! (base64) and `appended` (raw or base64) arrays, uncompressed or `vtkZLibDataCompressor`,
 //! `header_type` UInt32 or UInt64, either byte order. `Origin`, `Spacing` and `Direction`
 //! (row-major, columns = axis directions) give the geometry, used as LPS millimetres;
@@ -295,7 +296,7 @@ pub fn read(path: &Path, _opts: &ReadOptions) -> Result<Loaded> {
             )
         })?;
     }
-    let count = decode::voxel_count(&dims, path, "WholeExtent")?;
+    decode::voxel_count(&dims, path, "WholeExtent")?;
     let spacing = attr3(img, "Spacing", [1.0; 3], path)?;
     let origin = attr3(img, "Origin", [0.0; 3], path)?;
     let mut axes = [
@@ -318,7 +319,6 @@ pub fn read(path: &Path, _opts: &ReadOptions) -> Result<Loaded> {
     // VTK puts grid point (0,0,0) of the extent at Origin + extent_start * spacing
     let o =
         [0, 1, 2].map(|r| origin[r] + (0..3).map(|a| axes[a][r] * ext[2 * a] as f64).sum::<f64>());
-    let grid = geom::grid_from_axes(dims, axes, o, path, "Spacing/Direction")?;
     let pieces: Vec<_> = img.children().filter(|n| n.has_tag_name("Piece")).collect();
     if pieces.len() != 1 {
         return Err(Error::file(
@@ -329,21 +329,51 @@ pub fn read(path: &Path, _opts: &ReadOptions) -> Result<Loaded> {
             ),
         ));
     }
-    let pd = pieces[0]
-        .children()
-        .find(|n| n.has_tag_name("PointData"))
-        .ok_or_else(|| Error::file(path, "PointData: missing (cell data is not read)"))?;
-    let arrays: Vec<_> = pd
-        .children()
-        .filter(|n| n.has_tag_name("DataArray"))
-        .collect();
     let ncomp = |n: &roxmltree::Node| n.attribute("NumberOfComponents").unwrap_or("1") == "1";
-    let arr = match pd.attribute("Scalars") {
-        Some(name) => arrays.iter().find(|n| n.attribute("Name") == Some(name)),
-        None => arrays.iter().find(|n| ncomp(n)),
-    }
-    .ok_or_else(|| Error::file(path, "PointData: no one-component scalar DataArray"))?;
-    if !ncomp(arr) {
+    // The scalars: the PointData array named by Scalars= (else the first one-component one);
+    // files with only cell data (pyvista's geology examples) give a grid of cell centres.
+    let pick = |tag: &str| -> Option<roxmltree::Node> {
+        let d = pieces[0].children().find(|n| n.has_tag_name(tag))?;
+        let arrays: Vec<_> = d
+            .children()
+            .filter(|n| n.has_tag_name("DataArray"))
+            .collect();
+        match d.attribute("Scalars") {
+            Some(name) => arrays
+                .into_iter()
+                .find(|n| n.attribute("Name") == Some(name)),
+            None => arrays.into_iter().find(|n| ncomp(n)),
+        }
+    };
+    let mut warnings = Vec::new();
+    let (arr, dims, o) = match pick("PointData") {
+        Some(a) => (a, dims, o),
+        None => {
+            let a = pick("CellData").ok_or_else(|| {
+                Error::file(
+                    path,
+                    "PointData/CellData: no one-component scalar DataArray",
+                )
+            })?;
+            let cd = dims.map(|d| (d - 1).max(1));
+            let mut c = o;
+            for a in 0..3 {
+                if dims[a] > 1 {
+                    for r in 0..3 {
+                        c[r] += 0.5 * axes[a][r];
+                    }
+                }
+            }
+            warnings.push(format!(
+                "cell data read as a {}×{}×{} grid of cell centres",
+                cd[0], cd[1], cd[2]
+            ));
+            (a, cd, c)
+        }
+    };
+    let count = decode::voxel_count(&dims, path, "WholeExtent")?;
+    let grid = geom::grid_from_axes(dims, axes, o, path, "Spacing/Direction")?;
+    if !ncomp(&arr) {
         return Err(Error::file(
             path,
             "DataArray NumberOfComponents: voxcast renders one-component scalars",
@@ -416,7 +446,6 @@ pub fn read(path: &Path, _opts: &ReadOptions) -> Result<Loaded> {
             ))
         }
     };
-    let mut warnings = Vec::new();
     let data = Buf::from_bytes(sc, &raw, endian, path)?.finish(&mut warnings);
     Ok(Loaded::plain(
         crate::make_volume(grid, data, path)?,

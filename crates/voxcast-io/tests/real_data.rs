@@ -470,3 +470,31 @@ fn dicomdir_folder_picks_the_largest_series() {
         f.volume.grid()
     );
 }
+
+#[test]
+fn geology_vti_int64_cell_data() {
+    let Some(f) = load("geology-vti/channels.vti") else {
+        return;
+    };
+    assert_eq!(f.format, Format::VtkXml);
+    assert_eq!(f.stored_type, "int64");
+    // facies 0..4 fit int32; VTK's cell array, indexed x fastest
+    check(
+        &f,
+        [250, 250, 100],
+        VoxelType::I32,
+        &[
+            ([0, 0, 0], 2.0),
+            ([249, 249, 99], 0.0),
+            ([125, 125, 50], 0.0),
+            ([83, 166, 25], 0.0),
+            ([249, 0, 50], 0.0),
+            ([17, 201, 63], 1.0),
+        ],
+        0.0,
+        4.0,
+        0.27347072,
+    );
+    assert_eq!(f.volume.grid().origin, [0.5, 0.5, 0.5]);
+    assert!(f.warnings.iter().any(|w| w.contains("cell")));
+}

@@ -322,17 +322,31 @@ impl Scene {
         serde_json::to_string_pretty(self).expect("a scene always serializes")
     }
 
-    /// The built-in demo: Marschner–Lobb 128³ with its transfer function, shaded.
+    /// The built-in demo: Marschner–Lobb 128³, two thin shells of its signal, shaded.
     pub fn demo() -> Scene {
         let mut s = Scene {
             volume: VolumeSpec { source: "marschner-lobb".into(), size: Some([128; 3]), dtype: Some("float32".into()), fetch: None, spacing: None },
-            transfer_function: TransferFunctionSpec { preset: Some("marschner-lobb".into()), ..Default::default() },
-            camera: CameraSpec::default(),
+            transfer_function: TransferFunctionSpec {
+                preset: None,
+                space: Some(TfSpace::Normalized),
+                opacity: Some(vec![(0.0, 0.0), (0.44, 0.0), (0.5, 0.7), (0.56, 0.0), (0.78, 0.0), (0.84, 0.5), (0.9, 0.0)]),
+                color: Some(vec![
+                    (0.0, [0.1, 0.3, 1.0]),
+                    (0.44, [0.2, 0.45, 1.0]),
+                    (0.5, [1.0, 0.95, 0.8]),
+                    (0.56, [1.0, 0.6, 0.2]),
+                    (0.84, [0.9, 0.25, 0.1]),
+                    (1.0, [0.7, 0.05, 0.05]),
+                ]),
+                unit_distance: Some(1.0),
+                gradient_opacity: None,
+            },
+            camera: CameraSpec { distance_factor: 1.9, ..Default::default() },
             image: ImageSpec { background: [0.02, 0.02, 0.05], composite_background: true, ..Default::default() },
             render: RenderSpec::default(),
             base_dir: None,
         };
-        s.render.shading.enabled = true;
+        s.render.shading = ShadingSpec { enabled: true, ambient: 0.25, diffuse: 0.7, specular: 0.4, shininess: 24.0, ..Default::default() };
         s
     }
 
