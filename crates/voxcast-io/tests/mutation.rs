@@ -296,3 +296,82 @@ fn mutations_real_files_when_present() {
     }
     eprintln!("real-file mutations on {done} files");
 }
+
+/// Inputs that once crashed a reader (from fuzzing or bug reports) must now read cleanly.
+#[test]
+fn regressions_never_panic() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "md") {
+            continue;
+        }
+        let r = std::panic::catch_unwind(|| read(&p, &ReadOptions::default()));
+        assert!(r.is_ok(), "{} panics", p.display());
+        n += 1;
+    }
+    assert!(n > 0, "no regression inputs in {}", dir.display());
+}
+
+fn fuzz_target_of(name: &str) -> Option<&'static str> {
+    let n = name.to_lowercase();
+    Some(match () {
+        _ if n.ends_with(".nii.gz") => "nifti_gz",
+        _ if n.ends_with(".nii") => "nifti",
+        _ if n.ends_with(".nrrd") => "nrrd",
+        _ if n.ends_with(".mha") => "metaimage",
+        _ if n.ends_with(".vti") => "vti",
+        _ if n.ends_with(".vtk") => "vtk_legacy",
+        _ if n.ends_with(".npy") => "npy",
+        _ if n.ends_with(".mrc") || n.ends_with(".map") => "mrc",
+        _ if n.ends_with(".dcm") => "dicom",
+        _ if n.ends_with(".tif") => "tiff",
+        _ => return None,
+    })
+}
+
+/// Writes seed corpora for `fuzz/` into `$VOXCAST_FUZZ_SEEDS/<target>/` (run with --ignored).
+#[test]
+#[ignore]
+fn write_fuzz_seeds() {
+    let out = std::path::PathBuf::from(
+        std::env::var_os("VOXCAST_FUZZ_SEEDS").expect("set VOXCAST_FUZZ_SEEDS"),
+    );
+    let mut seeds = common::all();
+    let root = std::env::var_os("VOXCAST_DATA").map(std::path::PathBuf::from);
+    for f in [
+        "dicom-small/CT_small.dcm",
+        "dicom-small/MR_small_RLE.dcm",
+        "dicom-small/MR_small_jp2klossless.dcm",
+        "cryo-em/EMD-3197.map",
+        "mr-nrrd/breast1_image.nrrd",
+    ] {
+        if let Some(b) = root.as_ref().and_then(|r| std::fs::read(r.join(f)).ok()) {
+            seeds.push((
+                Path::new(f)
+                    .file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .to_string(),
+                b,
+            ));
+        }
+    }
+    let mut t = std::io::Cursor::new(Vec::new());
+    {
+        let mut e = tiff::encoder::TiffEncoder::new(&mut t).unwrap();
+        for k in 0..2u16 {
+            e.write_image::<tiff::encoder::colortype::Gray16>(4, 3, &[k; 12])
+                .unwrap();
+        }
+    }
+    seeds.push(("stack.tif".into(), t.into_inner()));
+    for (name, b) in seeds {
+        if let Some(target) = fuzz_target_of(&name) {
+            let d = out.join(target);
+            std::fs::create_dir_all(&d).unwrap();
+            std::fs::write(d.join(&name), b).unwrap();
+        }
+    }
+}
