@@ -255,11 +255,10 @@ impl Renderer {
 fn tables(scene: &Scene, volume: &Volume, tf: &TransferFunction) -> (Lut, Lut, Option<PreIntegrated>, Option<GradientOpacity>) {
     let r = &scene.render;
     let range = volume.range();
-    let ty = volume.data().voxel_type();
     // Opacity holds per unit_distance voxels; a step of `step` voxels takes α' = 1 − (1 − α)^ratio.
     let ratio = (r.step / tf.unit_distance) as f32;
-    let lut = Lut::new(tf, range, ty, ratio);
-    let display_lut = Lut::new(tf, range, ty, 1.0);
+    let lut = Lut::new(tf, range, ratio);
+    let display_lut = Lut::new(tf, range, 1.0);
     let preintegrated = (r.mode == Mode::Composite && r.classification == Classification::Preintegrated).then(|| PreIntegrated::new(tf, range, ratio));
     let gradient_opacity = tf.gradient_opacity.as_ref().map(|points| {
         let max = points.last().map_or(1.0, |p| p.0);

@@ -1,5 +1,6 @@
 //! Synthetic volumes: the Marschner–Lobb test signal and small analytic fields for tests.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -52,15 +53,10 @@ impl Generator {
         let spacing = [0, 1, 2].map(|a| 2.0 / (size[a] - 1) as f64);
         let grid = Grid::new(size, spacing, [-1.0; 3])?;
         let coord = |a: usize, i: usize| -1.0 + i as f64 * spacing[a];
-        let values = || {
-            (0..size[2]).flat_map(move |k| {
-                (0..size[1]).flat_map(move |j| (0..size[0]).map(move |i| self.eval(coord(0, i), coord(1, j), coord(2, k))))
-            })
-        };
         match dtype {
-            VoxelType::F32 => Volume::from_vec(grid, values().map(|v| v as f32).collect()),
-            VoxelType::U8 => Volume::from_vec(grid, values().map(|v| (v * 255.0).round_ties_even().clamp(0.0, 255.0) as u8).collect()),
-            VoxelType::U16 => Volume::from_vec(grid, values().map(|v| (v * 65535.0).round_ties_even().clamp(0.0, 65535.0) as u16).collect()),
+            VoxelType::F32 => Volume::from_vec(grid, parallel_map(size, |i, j, k| self.eval(coord(0, i), coord(1, j), coord(2, k)) as f32)),
+            VoxelType::U8 => Volume::from_vec(grid, parallel_map(size, |i, j, k| (self.eval(coord(0, i), coord(1, j), coord(2, k)) * 255.0).round_ties_even().clamp(0.0, 255.0) as u8)),
+            VoxelType::U16 => Volume::from_vec(grid, parallel_map(size, |i, j, k| (self.eval(coord(0, i), coord(1, j), coord(2, k)) * 65535.0).round_ties_even().clamp(0.0, 65535.0) as u16)),
             other => Err(Error::invalid("volume.dtype", format!("synthetic volumes are float32, uint8 or uint16, not {other}"))),
         }
     }
@@ -95,6 +91,21 @@ impl crate::sample::Field for AnalyticField {
     fn classified<C: Fn(f32) -> glam::Vec4>(&self, p: glam::Vec3A, classify: &C) -> glam::Vec4 {
         classify(self.value(p))
     }
+}
+
+/// Fills a grid of `size` points with `f(i, j, k)`, one z-slice per task (the trigonometry of
+/// a 512³ volume takes seconds on one core).
+fn parallel_map<T: Send + Default + Clone>(size: [usize; 3], f: impl Fn(usize, usize, usize) -> T + Sync) -> Vec<T> {
+    let slab = size[0] * size[1];
+    let mut out = vec![T::default(); slab * size[2]];
+    out.par_chunks_mut(slab).enumerate().for_each(|(k, slice)| {
+        for j in 0..size[1] {
+            for i in 0..size[0] {
+                slice[i + size[0] * j] = f(i, j, k);
+            }
+        }
+    });
+    out
 }
 
 /// The Marschner–Lobb signal ρ(x, y, z) with f_M = 6, α = 0.25.

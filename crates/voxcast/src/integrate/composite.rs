@@ -64,9 +64,13 @@ impl Integrator<'_> {
         let mut acc = Vec4::ZERO;
         match self.compositing {
             Compositing::FrontToBack => {
-                let termination = self.termination;
-                // Full segments sit at base + k·Δp: one multiply-add per sample, exact in k.
+                // Eq. 4 carried as transmittance T = 1 − α: C += T·αₛcₛ; T ·= (1 − αₛ). The same
+                // sums, but the loop-carried chain is one multiply instead of three operations.
+                let mut colour = Vec4::ZERO;
+                let mut transmittance = 1.0f32;
+                let floor = 1.0 - self.termination;
                 let step = lattice.step;
+                // Full segments sit at base + k·Δp: one multiply-add per sample, exact in k.
                 let base = input.ray.at(lattice.offset * step);
                 let delta = input.ray.direction * step;
                 let _ = intervals.walk(&input.ray, span, |iv| {
@@ -77,9 +81,9 @@ impl Integrator<'_> {
                         let p = base + delta * kf;
                         let c = self.segment(field, input, lattice, (kf + lattice.offset) * step, step, p, &mut cache);
                         kf += 1.0;
-                        // Eq. 4: C += (1 − α)·αₛcₛ; α += (1 − α)·αₛ.
-                        acc += c * (1.0 - acc.w);
-                        if acc.w >= termination {
+                        colour += c * transmittance;
+                        transmittance *= 1.0 - c.w;
+                        if transmittance <= floor {
                             *samples += (k - range.start + 1) as u64;
                             return ControlFlow::Break(());
                         }
@@ -87,15 +91,17 @@ impl Integrator<'_> {
                     if range.end > full_end {
                         let (t, len) = lattice.sample(lattice.full);
                         let c = self.segment(field, input, lattice, t, len, input.ray.at(t), &mut cache);
-                        acc += c * (1.0 - acc.w);
+                        colour += c * transmittance;
+                        transmittance *= 1.0 - c.w;
                     }
                     *samples += range.len() as u64;
-                    if acc.w >= termination {
+                    if transmittance <= floor {
                         ControlFlow::Break(())
                     } else {
                         ControlFlow::Continue(())
                     }
                 });
+                acc = Vec4::new(colour.x, colour.y, colour.z, 1.0 - transmittance);
             }
             Compositing::BackToFront => {
                 scratch.intervals.clear();

@@ -96,8 +96,10 @@ fn projections_of_a_ramp_give_their_known_values() {
         let r = renderer(&s, 1);
         let c = centre(&r, &r.render(None).image);
         // Samples sit mid-segment: the extremes are half a step (1/8 voxel = 1/256 of the
-        // ramp) inside the ends; the mean of a linear ramp is exact.
-        let tolerance = if mode == Mode::Average { 1e-4 } else { 0.5 * 0.25 / 32.0 + 1e-4 };
+        // ramp) inside the ends; the mean of a linear ramp is exact. The display table adds
+        // at most half an entry (1/8190).
+        let lut = 0.5 / 4095.0;
+        let tolerance = if mode == Mode::Average { lut + 1e-5 } else { 0.5 * 0.25 / 32.0 + lut };
         assert!((c.x - want).abs() < tolerance, "{mode:?}: grey {}, want {want}", c.x);
         assert_eq!(c.w, 1.0);
     }

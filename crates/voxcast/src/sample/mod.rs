@@ -124,6 +124,22 @@ pub(crate) fn cells(p: Vec3A, limit: Vec3A) -> ([u32; 3], Vec3A) {
     }
 }
 
+/// `x` clamped to `[lo, hi]` in two instructions; a NaN `x` gives `lo`. (`f32::max`/`min`
+/// add a NaN test and a blend per call, which shows in the inner loop.)
+#[inline(always)]
+pub fn clamp_fast(x: f32, lo: f32, hi: f32) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE is part of x86_64; _mm_max_ss(x, lo) returns lo when x is NaN.
+        unsafe { _mm_cvtss_f32(_mm_min_ss(_mm_max_ss(_mm_set_ss(x), _mm_set_ss(lo)), _mm_set_ss(hi))) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        x.max(lo).min(hi)
+    }
+}
+
 /// The `limit` argument of [`cells`] for a grid of `dims`.
 pub(crate) fn cell_limit(dims: [usize; 3]) -> Vec3A {
     let l = |n: usize| {

@@ -1,15 +1,19 @@
 //! The classification table: the transfer function sampled over the data range, with opacity
 //! corrected for the sample step, stored opacity-weighted (Rα, Gα, Bα, α).
+//!
+//! Lookups take the nearest of 4096 entries: the value error is at most half an entry
+//! (1/8190 of the data range), below what an 8-bit image shows, and it saves the
+//! interpolation that otherwise costs a sixth of the renderer's inner loop.
 
 use glam::Vec4;
 
 use super::{correct_opacity, TransferFunction};
-use crate::volume::{ValueRange, VoxelType};
+use crate::volume::ValueRange;
 
-/// Entries of a table over a float or wide-integer range.
+/// Entries of a table (64 KiB of `Vec4`: it stays in the first-level cache's reach).
 const ENTRIES: usize = 4096;
 
-/// A lookup table from data value to opacity-weighted colour, linearly interpolated.
+/// A lookup table from data value to opacity-weighted colour (nearest entry).
 #[derive(Clone, Debug)]
 pub struct Lut {
     table: Vec<Vec4>,
@@ -20,14 +24,10 @@ pub struct Lut {
 
 impl Lut {
     /// Samples `tf` over `range` with opacity corrected for segments `ratio` times the
-    /// transfer function's unit distance (ratio = 1: uncorrected, as MIP shows it). Integer
-    /// data with at most 4096 distinct values gets one entry per value, so the table is exact
-    /// at every voxel value.
-    pub fn new(tf: &TransferFunction, range: ValueRange, voxel_type: VoxelType, ratio: f32) -> Lut {
-        let integer = !matches!(voxel_type, VoxelType::F32 | VoxelType::F64);
+    /// transfer function's unit distance (ratio = 1: uncorrected, as MIP shows it).
+    pub fn new(tf: &TransferFunction, range: ValueRange, ratio: f32) -> Lut {
         let span = range.max - range.min;
-        let n = if integer && span < ENTRIES as f64 { span as usize + 1 } else { ENTRIES };
-        let n = n.max(2);
+        let n = ENTRIES;
         let step = if span > 0.0 { span / (n - 1) as f64 } else { 1.0 };
         let table = (0..n)
             .map(|i| {
@@ -43,14 +43,14 @@ impl Lut {
     /// The opacity-weighted colour at data value `v` (NaN reads as the range's minimum).
     #[inline(always)]
     pub fn lookup(&self, v: f32) -> Vec4 {
-        // max/min drop NaN, so a NaN value lands on entry 0.
-        let x = ((v - self.lo) * self.scale).max(0.0).min(self.last);
-        // SAFETY: x is finite and in [0, len − 1] after max/min, so truncation is defined.
-        let i = (unsafe { x.to_int_unchecked::<u32>() } as usize).min(self.table.len() - 2);
-        let f = x - i as f32;
-        // SAFETY: i ≤ len − 2, so i and i + 1 are in range.
-        let (a, b) = unsafe { (*self.table.get_unchecked(i), *self.table.get_unchecked(i + 1)) };
-        a + (b - a) * f
+        // clamp_fast maps NaN to 0, so a NaN value lands on entry 0.
+        let x = crate::sample::clamp_fast((v - self.lo) * self.scale, 0.0, self.last);
+        // SAFETY: x is finite and in [0, len − 1], so x + 0.5 truncates (rounds x) to an index
+        // in [0, len − 1]: the conversion is defined and the read in bounds.
+        unsafe {
+            let i = (x + 0.5).to_int_unchecked::<u32>() as usize;
+            *self.table.get_unchecked(i)
+        }
     }
 
     /// Entries of the table.

@@ -1,5 +1,4 @@
 use super::*;
-use crate::volume::VoxelType;
 
 fn ramp_tf() -> TransferFunction {
     TransferFunction {
@@ -25,7 +24,7 @@ fn piecewise_linear_evaluation_and_clamping() {
 #[test]
 fn lut_matches_the_function_and_corrects_opacity() {
     let tf = ramp_tf();
-    let lut = Lut::new(&tf, RANGE, VoxelType::F32, 0.5);
+    let lut = Lut::new(&tf, RANGE, 0.5);
     for v in [10.0f32, 11.3, 15.0, 19.99, 20.0] {
         let a = tf.opacity_at(v as f64, RANGE) as f32;
         let want = 1.0 - (1.0 - a).powf(0.5);
@@ -38,9 +37,17 @@ fn lut_matches_the_function_and_corrects_opacity() {
 }
 
 #[test]
-fn integer_luts_have_one_entry_per_value() {
-    let lut = Lut::new(&ramp_tf(), ValueRange { min: 0.0, max: 255.0 }, VoxelType::U8, 1.0);
-    assert_eq!(lut.len(), 256);
+fn lut_error_is_at_most_half_an_entry() {
+    let tf = ramp_tf();
+    let lut = Lut::new(&tf, RANGE, 1.0);
+    let half_entry = 0.5 * (RANGE.max - RANGE.min) / (lut.len() - 1) as f64;
+    // The opacity ramp rises 0.5 over the range: its worst error is the slope × half an entry.
+    let bound = 0.5 / (RANGE.max - RANGE.min) * half_entry;
+    for i in 0..1000 {
+        let v = RANGE.min + (RANGE.max - RANGE.min) * i as f64 / 999.0;
+        let err = (lut.lookup(v as f32).w as f64 - tf.opacity_at(v, RANGE)).abs();
+        assert!(err <= bound + 1e-6, "{v}: error {err} over {bound}");
+    }
 }
 
 #[test]
@@ -63,7 +70,7 @@ fn validation_names_the_key() {
 fn preintegration_of_a_constant_segment_is_the_corrected_opacity() {
     let tf = ramp_tf();
     let pre = PreIntegrated::new(&tf, RANGE, 0.5);
-    let lut = Lut::new(&tf, RANGE, VoxelType::F32, 0.5);
+    let lut = Lut::new(&tf, RANGE, 0.5);
     for v in [12.0f32, 17.0] {
         let a = pre.lookup(v, v);
         let b = lut.lookup(v);
