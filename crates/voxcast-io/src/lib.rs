@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use voxcast::{Error, Result, Volume, VoxelType};
 
+mod buffer;
 mod decode;
 mod dicom;
 mod geom;
