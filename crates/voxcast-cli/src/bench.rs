@@ -84,13 +84,26 @@ pub fn run(args: Args) -> Result<()> {
     }
     let mut sorted = times.clone();
     sorted.sort_by(f64::total_cmp);
-    let median = if sorted.len() % 2 == 1 { sorted[sorted.len() / 2] } else { 0.5 * (sorted[sorted.len() / 2 - 1] + sorted[sorted.len() / 2]) };
+    let median = if sorted.len() % 2 == 1 {
+        sorted[sorted.len() / 2]
+    } else {
+        0.5 * (sorted[sorted.len() / 2 - 1] + sorted[sorted.len() / 2])
+    };
     let msamples = last.samples as f64 / (median / 1e3) / 1e6;
-    let threads = if args.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { args.threads };
-    let name = args.scene.as_ref().map_or("demo".to_string(), |p| p.display().to_string());
+    let threads = if args.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        args.threads
+    };
+    let name = args
+        .scene
+        .as_ref()
+        .map_or("demo".to_string(), |p| p.display().to_string());
     if let Some(out) = &args.out {
         let bg = scene.image.background.map(|c| c as f32);
-        last.image.write_png(out, Some(bg)).with_context(|| format!("writing {}", out.display()))?;
+        last.image
+            .write_png(out, Some(bg))
+            .with_context(|| format!("writing {}", out.display()))?;
     }
     let report = Report {
         scene: name.clone(),
@@ -114,12 +127,16 @@ pub fn run(args: Args) -> Result<()> {
     };
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
-        voxcast::image::write_atomically(path, |w| w.write_all(text.as_bytes())).with_context(|| format!("writing {}", path.display()))?;
+        voxcast::image::write_atomically(path, |w| w.write_all(text.as_bytes()))
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     println!(
         "scene={name} size={}x{} threads={threads} samples_per_frame={} first_image_ms={first_image_ms:.1} (load {load_ms:.1}, prepare {prepare_ms:.1}) extra_bytes={}",
         report.width, report.height, report.samples_per_frame, report.extra_bytes
     );
-    println!("voxcast median_ms={median:.1} min_ms={:.1} frames={} Msamples_per_s={msamples:.1}", report.min_ms, args.frames);
+    println!(
+        "voxcast median_ms={median:.1} min_ms={:.1} frames={} Msamples_per_s={msamples:.1}",
+        report.min_ms, args.frames
+    );
     Ok(())
 }

@@ -45,7 +45,10 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         println!("source:   {}", scene.volume.source);
         println!("dims:     {} × {} × {}", g.dims[0], g.dims[1], g.dims[2]);
-        println!("spacing:  {} × {} × {}", g.spacing[0], g.spacing[1], g.spacing[2]);
+        println!(
+            "spacing:  {} × {} × {}",
+            g.spacing[0], g.spacing[1], g.spacing[2]
+        );
         println!("origin:   {:?}", g.origin);
         println!("bounds:   {:?} .. {:?}", lo.to_array(), hi.to_array());
         println!("type:     {}", volume.data().voxel_type());
@@ -53,7 +56,12 @@ pub fn run(args: Args) -> Result<()> {
         if volume.non_finite_count() > 0 {
             println!("non-finite voxels: {}", volume.non_finite_count());
         }
-        println!("memory:   {} bytes ({:.1} MiB, {} per voxel)", volume.bytes(), volume.bytes() as f64 / (1 << 20) as f64, volume.data().voxel_type().size());
+        println!(
+            "memory:   {} bytes ({:.1} MiB, {} per voxel)",
+            volume.bytes(),
+            volume.bytes() as f64 / (1 << 20) as f64,
+            volume.data().voxel_type().size()
+        );
     }
     Ok(())
 }

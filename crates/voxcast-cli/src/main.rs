@@ -59,7 +59,9 @@ pub(crate) fn load_scene(path: Option<&Path>, demo: bool, overrides: &Overrides)
         (None, false) => anyhow::bail!("no scene: give a scene file (see bench/scenes/) or --demo"),
     };
     overrides.apply(&mut scene)?;
-    scene.validate().context("after the command-line overrides")?;
+    scene
+        .validate()
+        .context("after the command-line overrides")?;
     Ok(scene)
 }
 
@@ -71,11 +73,17 @@ pub(crate) fn load_volume(scene: &Scene) -> Result<Arc<Volume>> {
 
 /// Reads a volume file (the formats of `voxcast-io`).
 fn read_volume_file(path: &Path) -> voxcast::Result<Volume> {
-    Err(voxcast::Error::file(path, "volume files are read by voxcast-io, which this build lacks"))
+    Err(voxcast::Error::file(
+        path,
+        "volume files are read by voxcast-io, which this build lacks",
+    ))
 }
 
 /// A path for a default output next to nothing: `<scene stem>.png` in the current directory.
 pub(crate) fn default_output(scene: Option<&Path>) -> PathBuf {
-    let stem = scene.and_then(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "demo".into());
+    let stem = scene
+        .and_then(|p| p.file_stem())
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "demo".into());
     PathBuf::from(format!("{stem}.png"))
 }

@@ -73,11 +73,16 @@ pub struct Overrides {
 
 /// Parses a scene-schema name (`"mip"`) into the engine's enum, naming the flag on error.
 fn schema_value<T: DeserializeOwned>(flag: &str, s: &str) -> Result<T> {
-    serde_json::from_value(serde_json::Value::String(s.to_string())).with_context(|| format!("--{flag} {s}"))
+    serde_json::from_value(serde_json::Value::String(s.to_string()))
+        .with_context(|| format!("--{flag} {s}"))
 }
 
 fn triple(flag: &str, s: &str) -> Result<[f64; 3]> {
-    let parts: Vec<f64> = s.split(',').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().with_context(|| format!("--{flag} {s}: expected three numbers X,Y,Z"))?;
+    let parts: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--{flag} {s}: expected three numbers X,Y,Z"))?;
     match parts.as_slice() {
         [a, b, c] => Ok([*a, *b, *c]),
         _ => bail!("--{flag} {s}: expected three numbers X,Y,Z"),
@@ -155,7 +160,10 @@ impl Overrides {
             c.projection = schema_value("projection", v)?;
         }
         if let Some(p) = &self.preset {
-            scene.transfer_function = voxcast::scene::TransferFunctionSpec { preset: Some(p.clone()), ..Default::default() };
+            scene.transfer_function = voxcast::scene::TransferFunctionSpec {
+                preset: Some(p.clone()),
+                ..Default::default()
+            };
         }
         if let Some(v) = &self.background {
             scene.image.background = triple("background", v)?;

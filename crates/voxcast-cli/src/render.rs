@@ -39,12 +39,21 @@ pub fn run(args: Args) -> Result<()> {
     let bar = TileProgress::new("rendering");
     let frame = renderer.render(Some(&|done, total| bar.update(done, total)));
     bar.finish();
-    let output = args.output.unwrap_or_else(|| crate::default_output(args.scene.as_deref()));
-    let background = scene.image.composite_background.then(|| scene.image.background.map(|c| c as f32));
-    frame.image.write_png(&output, background).with_context(|| format!("writing {}", output.display()))?;
+    let output = args
+        .output
+        .unwrap_or_else(|| crate::default_output(args.scene.as_deref()));
+    let background = scene
+        .image
+        .composite_background
+        .then(|| scene.image.background.map(|c| c as f32));
+    frame
+        .image
+        .write_png(&output, background)
+        .with_context(|| format!("writing {}", output.display()))?;
     if let Some(path) = &args.save_scene {
         let json = scene.to_json();
-        voxcast::image::write_atomically(path, |w| w.write_all(json.as_bytes())).with_context(|| format!("writing {}", path.display()))?;
+        voxcast::image::write_atomically(path, |w| w.write_all(json.as_bytes()))
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     eprintln!(
         "voxcast: wrote {} ({}×{}, {} samples, {:.0} ms)",

@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn voxcast(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_voxcast")).args(args).output().expect("voxcast runs")
+    Command::new(env!("CARGO_BIN_EXE_voxcast"))
+        .args(args)
+        .output()
+        .expect("voxcast runs")
 }
 
 fn scenes() -> PathBuf {
@@ -29,34 +32,86 @@ fn read_png(path: &Path) -> (u32, u32, usize, Vec<u8>) {
 #[test]
 fn demo_renders_and_matches_its_golden_image() {
     let out = tmp("demo.png");
-    let o = voxcast(&["render", "--demo", "--size", "128x128", "-o", out.to_str().unwrap()]);
+    let o = voxcast(&[
+        "render",
+        "--demo",
+        "--size",
+        "128x128",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (w, h, channels, pixels) = read_png(&out);
-    assert_eq!((w, h, channels), (128, 128, 3), "the demo composites over its background");
+    assert_eq!(
+        (w, h, channels),
+        (128, 128, 3),
+        "the demo composites over its background"
+    );
     let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/demo-128.png");
     if std::env::var_os("VOXCAST_BLESS").is_some() {
         std::fs::copy(&out, &golden).unwrap();
     }
     let (_, _, _, want) = read_png(&golden);
-    let diffs: Vec<i32> = pixels.iter().zip(&want).map(|(a, b)| (*a as i32 - *b as i32).abs()).collect();
+    let diffs: Vec<i32> = pixels
+        .iter()
+        .zip(&want)
+        .map(|(a, b)| (*a as i32 - *b as i32).abs())
+        .collect();
     let max = *diffs.iter().max().unwrap();
     let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
-    assert!(max <= 6 && mean < 0.5, "demo differs from its golden image: max {max}, mean {mean:.3} (VOXCAST_BLESS=1 to update)");
-    let lit = pixels.chunks(3).filter(|p| p.iter().any(|&c| c > 40)).count();
-    assert!(lit > 128 * 128 / 10, "the demo is not blank ({lit} lit pixels)");
+    assert!(
+        max <= 6 && mean < 0.5,
+        "demo differs from its golden image: max {max}, mean {mean:.3} (VOXCAST_BLESS=1 to update)"
+    );
+    let lit = pixels
+        .chunks(3)
+        .filter(|p| p.iter().any(|&c| c > 40))
+        .count();
+    assert!(
+        lit > 128 * 128 / 10,
+        "the demo is not blank ({lit} lit pixels)"
+    );
 }
 
 #[test]
 fn every_benchmark_scene_renders() {
-    for name in ["ml256-composite", "ml256-shaded", "ml256-mip", "ml41-iso", "ml41-trilinear", "ml41-tricubic"] {
+    for name in [
+        "ml256-composite",
+        "ml256-shaded",
+        "ml256-mip",
+        "ml41-iso",
+        "ml41-trilinear",
+        "ml41-tricubic",
+    ] {
         let out = tmp(&format!("{name}.png"));
         let scene = scenes().join(format!("{name}.json"));
-        let o = voxcast(&["render", scene.to_str().unwrap(), "--size", "64x64", "-o", out.to_str().unwrap()]);
-        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let o = voxcast(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--size",
+            "64x64",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let (w, h, channels, pixels) = read_png(&out);
-        assert_eq!((w, h, channels), (64, 64, 4), "{name}: straight-alpha RGBA by default");
-        assert!(pixels.chunks(4).any(|p| p[3] > 128), "{name}: something is opaque");
-        assert!(pixels.chunks(4).any(|p| p[3] == 0), "{name}: the corners stay transparent");
+        assert_eq!(
+            (w, h, channels),
+            (64, 64, 4),
+            "{name}: straight-alpha RGBA by default"
+        );
+        assert!(
+            pixels.chunks(4).any(|p| p[3] > 128),
+            "{name}: something is opaque"
+        );
+        assert!(
+            pixels.chunks(4).any(|p| p[3] == 0),
+            "{name}: the corners stay transparent"
+        );
     }
 }
 
@@ -64,21 +119,42 @@ fn every_benchmark_scene_renders() {
 fn bench_prints_its_machine_readable_line() {
     let json = tmp("bench.json");
     let scene = scenes().join("ml41-iso.json");
-    let o = voxcast(&["bench", scene.to_str().unwrap(), "--size", "48x48", "--frames", "3", "--warmup", "1", "--threads", "2", "--json", json.to_str().unwrap()]);
+    let o = voxcast(&[
+        "bench",
+        scene.to_str().unwrap(),
+        "--size",
+        "48x48",
+        "--frames",
+        "3",
+        "--warmup",
+        "1",
+        "--threads",
+        "2",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
     let last = stdout.lines().last().unwrap();
     let fields: Vec<&str> = last.split_whitespace().collect();
     assert_eq!(fields[0], "voxcast", "{last}");
-    let keys: Vec<&str> = fields[1..].iter().map(|f| f.split('=').next().unwrap()).collect();
-    assert_eq!(keys, ["median_ms", "min_ms", "frames", "Msamples_per_s"], "{last}");
+    let keys: Vec<&str> = fields[1..]
+        .iter()
+        .map(|f| f.split('=').next().unwrap())
+        .collect();
+    assert_eq!(
+        keys,
+        ["median_ms", "min_ms", "frames", "Msamples_per_s"],
+        "{last}"
+    );
     assert!(fields[3] == "frames=3");
     for f in &fields[1..] {
         let v: f64 = f.split('=').nth(1).unwrap().parse().unwrap();
         assert!(v > 0.0, "{f}");
     }
     assert!(stdout.contains("samples_per_frame=") && stdout.contains("first_image_ms="));
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["frames"], 3);
     assert!(report["samples_per_frame"].as_u64().unwrap() > 0);
 }
@@ -122,15 +198,26 @@ fn flags_override_the_scene() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (w, h, channels, _) = read_png(&out);
     assert_eq!((w, h, channels), (40, 30, 3));
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
     assert_eq!(s["render"]["mode"], "mip");
     assert_eq!(s["render"]["interpolation"], "catmull-rom");
     assert_eq!(s["render"]["step"], 0.7);
     assert_eq!(s["camera"]["azimuth"], -30.0);
-    let bad = voxcast(&["render", scene.to_str().unwrap(), "--mode", "xray", "-o", out.to_str().unwrap()]);
+    let bad = voxcast(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--mode",
+        "xray",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
-    assert!(err.contains("--mode xray") && err.contains("unknown variant"), "{err}");
+    assert!(
+        err.contains("--mode xray") && err.contains("unknown variant"),
+        "{err}"
+    );
 }
 
 /// Writes a variant of ml41-iso.json with `edit` applied and runs `voxcast render` on it.
@@ -140,7 +227,14 @@ fn render_edited(name: &str, edit: impl Fn(&mut serde_json::Value)) -> (bool, St
     edit(&mut v);
     let path = tmp(&format!("{name}.json"));
     std::fs::write(&path, serde_json::to_string(&v).unwrap()).unwrap();
-    let o = voxcast(&["render", path.to_str().unwrap(), "--size", "16x16", "-o", tmp(&format!("{name}.png")).to_str().unwrap()]);
+    let o = voxcast(&[
+        "render",
+        path.to_str().unwrap(),
+        "--size",
+        "16x16",
+        "-o",
+        tmp(&format!("{name}.png")).to_str().unwrap(),
+    ]);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(!err.contains("panicked"), "{name}: {err}");
     (o.status.success(), err)
@@ -149,25 +243,88 @@ fn render_edited(name: &str, edit: impl Fn(&mut serde_json::Value)) -> (bool, St
 #[test]
 fn bad_scenes_name_the_key_and_fail_cleanly() {
     let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
-        ("unknown-mode", Box::new(|v| v["render"]["mode"] = "xray".into()), "render.mode"),
-        ("empty-opacity", Box::new(|v| v["transfer_function"]["opacity"] = serde_json::json!([])), "transfer_function.opacity"),
-        ("empty-color", Box::new(|v| v["transfer_function"]["color"] = serde_json::json!([])), "transfer_function.color"),
-        ("negative-step", Box::new(|v| v["render"]["step"] = (-0.5).into()), "render.step"),
-        ("zero-width", Box::new(|v| v["image"]["width"] = 0.into()), "image"),
-        ("missing-volume", Box::new(|v| { v.as_object_mut().unwrap().remove("volume"); }), "volume"),
-        ("missing-file", Box::new(|v| v["volume"] = serde_json::json!({"source": "no-such-file.nrrd"})), "no-such-file.nrrd"),
-        ("unknown-key", Box::new(|v| v["render"]["stepp"] = 0.5.into()), "render.stepp"),
-        ("bad-type", Box::new(|v| v["render"]["step"] = "fast".into()), "render.step"),
-        ("nan-opacity", Box::new(|v| v["transfer_function"]["opacity"] = serde_json::json!([[0.0, 2.0]])), "transfer_function.opacity[0]"),
-        ("unknown-preset", Box::new(|v| v["transfer_function"] = serde_json::json!({"preset": "ct-lungs"})), "transfer_function.preset"),
-        ("iso-without-value", Box::new(|v| { v["render"].as_object_mut().unwrap().remove("iso_value"); }), "render.iso_value"),
-        ("bad-dtype", Box::new(|v| v["volume"]["dtype"] = "complex64".into()), "volume.dtype"),
-        ("tiny-size", Box::new(|v| v["volume"]["size"] = serde_json::json!([1, 41, 41])), "volume.size"),
+        (
+            "unknown-mode",
+            Box::new(|v| v["render"]["mode"] = "xray".into()),
+            "render.mode",
+        ),
+        (
+            "empty-opacity",
+            Box::new(|v| v["transfer_function"]["opacity"] = serde_json::json!([])),
+            "transfer_function.opacity",
+        ),
+        (
+            "empty-color",
+            Box::new(|v| v["transfer_function"]["color"] = serde_json::json!([])),
+            "transfer_function.color",
+        ),
+        (
+            "negative-step",
+            Box::new(|v| v["render"]["step"] = (-0.5).into()),
+            "render.step",
+        ),
+        (
+            "zero-width",
+            Box::new(|v| v["image"]["width"] = 0.into()),
+            "image",
+        ),
+        (
+            "missing-volume",
+            Box::new(|v| {
+                v.as_object_mut().unwrap().remove("volume");
+            }),
+            "volume",
+        ),
+        (
+            "missing-file",
+            Box::new(|v| v["volume"] = serde_json::json!({"source": "no-such-file.nrrd"})),
+            "no-such-file.nrrd",
+        ),
+        (
+            "unknown-key",
+            Box::new(|v| v["render"]["stepp"] = 0.5.into()),
+            "render.stepp",
+        ),
+        (
+            "bad-type",
+            Box::new(|v| v["render"]["step"] = "fast".into()),
+            "render.step",
+        ),
+        (
+            "nan-opacity",
+            Box::new(|v| v["transfer_function"]["opacity"] = serde_json::json!([[0.0, 2.0]])),
+            "transfer_function.opacity[0]",
+        ),
+        (
+            "unknown-preset",
+            Box::new(|v| v["transfer_function"] = serde_json::json!({"preset": "ct-lungs"})),
+            "transfer_function.preset",
+        ),
+        (
+            "iso-without-value",
+            Box::new(|v| {
+                v["render"].as_object_mut().unwrap().remove("iso_value");
+            }),
+            "render.iso_value",
+        ),
+        (
+            "bad-dtype",
+            Box::new(|v| v["volume"]["dtype"] = "complex64".into()),
+            "volume.dtype",
+        ),
+        (
+            "tiny-size",
+            Box::new(|v| v["volume"]["size"] = serde_json::json!([1, 41, 41])),
+            "volume.size",
+        ),
     ];
     for (name, edit, key) in cases {
         let (ok, err) = render_edited(name, edit);
         assert!(!ok, "{name}: should fail");
-        assert!(err.contains(key), "{name}: the message should name {key}: {err}");
+        assert!(
+            err.contains(key),
+            "{name}: the message should name {key}: {err}"
+        );
     }
     let o = voxcast(&["render", "/no/such/scene.json"]);
     assert!(!o.status.success());

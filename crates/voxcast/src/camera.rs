@@ -52,22 +52,42 @@ impl Camera {
     /// A camera at `eye` looking at `target`, `up` orthogonalised against the view direction.
     /// `fov_y_deg` is the vertical field of view; for orthographic views the window's half
     /// height is |target − eye| · tan(fov_y / 2).
-    pub fn look_at(eye: DVec3, target: DVec3, up: DVec3, projection: Projection, fov_y_deg: f64, width: u32, height: u32) -> Result<Camera> {
+    pub fn look_at(
+        eye: DVec3,
+        target: DVec3,
+        up: DVec3,
+        projection: Projection,
+        fov_y_deg: f64,
+        width: u32,
+        height: u32,
+    ) -> Result<Camera> {
         let view = target - eye;
         let dist = view.length();
         if !(dist.is_finite() && dist > 0.0) {
-            return Err(Error::invalid("camera", "the eye and the target coincide (or are not finite)"));
+            return Err(Error::invalid(
+                "camera",
+                "the eye and the target coincide (or are not finite)",
+            ));
         }
         if !(fov_y_deg.is_finite() && fov_y_deg > 0.0 && fov_y_deg < 180.0) {
-            return Err(Error::invalid("camera.fov_y_deg", format!("must be in (0, 180), got {fov_y_deg}")));
+            return Err(Error::invalid(
+                "camera.fov_y_deg",
+                format!("must be in (0, 180), got {fov_y_deg}"),
+            ));
         }
         if width == 0 || height == 0 {
-            return Err(Error::invalid("image", format!("width and height must be positive, got {width}×{height}")));
+            return Err(Error::invalid(
+                "image",
+                format!("width and height must be positive, got {width}×{height}"),
+            ));
         }
         let forward = view / dist;
         let right = forward.cross(up);
         if !(right.length() > 1e-9 * up.length().max(1e-300)) || !right.is_finite() {
-            return Err(Error::invalid("camera.up", "is parallel to the view direction (or zero)"));
+            return Err(Error::invalid(
+                "camera.up",
+                "is parallel to the view direction (or zero)",
+            ));
         }
         let right = right.normalize();
         let up = right.cross(forward);
@@ -76,7 +96,16 @@ impl Camera {
             Projection::Perspective => tan,
             Projection::Orthographic => dist * tan,
         };
-        Ok(Camera { eye, forward, right, up, projection, half_height, width, height })
+        Ok(Camera {
+            eye,
+            forward,
+            right,
+            up,
+            projection,
+            half_height,
+            width,
+            height,
+        })
     }
 
     /// The ray through image position (`x`, `y`) in pixels; (x + 0.5, y + 0.5) is the centre of
@@ -87,8 +116,14 @@ impl Camera {
         let u = (2.0 * x / self.width as f64 - 1.0) * aspect * self.half_height;
         let v = (1.0 - 2.0 * y / self.height as f64) * self.half_height;
         match self.projection {
-            Projection::Perspective => Ray { origin: self.eye, direction: (self.forward + self.right * u + self.up * v).normalize() },
-            Projection::Orthographic => Ray { origin: self.eye + self.right * u + self.up * v, direction: self.forward },
+            Projection::Perspective => Ray {
+                origin: self.eye,
+                direction: (self.forward + self.right * u + self.up * v).normalize(),
+            },
+            Projection::Orthographic => Ray {
+                origin: self.eye + self.right * u + self.up * v,
+                direction: self.forward,
+            },
         }
     }
 }
@@ -127,7 +162,16 @@ mod tests {
 
     #[test]
     fn centre_pixel_looks_at_the_target_and_row_zero_is_up() {
-        let cam = Camera::look_at(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, Projection::Perspective, 30.0, 64, 32).unwrap();
+        let cam = Camera::look_at(
+            DVec3::new(0.0, 0.0, 10.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            Projection::Perspective,
+            30.0,
+            64,
+            32,
+        )
+        .unwrap();
         let r = cam.ray(32.0, 16.0);
         assert!((r.direction - DVec3::new(0.0, 0.0, -1.0)).length() < 1e-12);
         let top = cam.ray(32.0, 0.0);
@@ -140,7 +184,16 @@ mod tests {
 
     #[test]
     fn orthographic_window_matches_the_perspective_focal_plane() {
-        let ortho = Camera::look_at(DVec3::new(0.0, 0.0, 4.0), DVec3::ZERO, DVec3::Y, Projection::Orthographic, 30.0, 10, 10).unwrap();
+        let ortho = Camera::look_at(
+            DVec3::new(0.0, 0.0, 4.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            Projection::Orthographic,
+            30.0,
+            10,
+            10,
+        )
+        .unwrap();
         let r = ortho.ray(5.0, 0.0);
         assert!((r.origin.y - 4.0 * 15f64.to_radians().tan()).abs() < 1e-12);
         assert_eq!(r.direction, DVec3::new(0.0, 0.0, -1.0));
@@ -148,19 +201,61 @@ mod tests {
 
     #[test]
     fn bad_cameras_are_errors() {
-        assert!(Camera::look_at(DVec3::Z, DVec3::ZERO, DVec3::Z, Projection::Perspective, 30.0, 8, 8).is_err());
-        assert!(Camera::look_at(DVec3::Z, DVec3::Z, DVec3::Y, Projection::Perspective, 30.0, 8, 8).is_err());
-        assert!(Camera::look_at(DVec3::Z, DVec3::ZERO, DVec3::Y, Projection::Perspective, 30.0, 0, 8).is_err());
+        assert!(Camera::look_at(
+            DVec3::Z,
+            DVec3::ZERO,
+            DVec3::Z,
+            Projection::Perspective,
+            30.0,
+            8,
+            8
+        )
+        .is_err());
+        assert!(Camera::look_at(
+            DVec3::Z,
+            DVec3::Z,
+            DVec3::Y,
+            Projection::Perspective,
+            30.0,
+            8,
+            8
+        )
+        .is_err());
+        assert!(Camera::look_at(
+            DVec3::Z,
+            DVec3::ZERO,
+            DVec3::Y,
+            Projection::Perspective,
+            30.0,
+            0,
+            8
+        )
+        .is_err());
     }
 
     #[test]
     fn box_intersection() {
-        let ray = Ray { origin: DVec3::new(-5.0, 0.5, 0.5), direction: DVec3::X };
-        assert_eq!(intersect_box(&ray, DVec3::ZERO, DVec3::ONE), Some((5.0, 6.0)));
-        let miss = Ray { origin: DVec3::new(-5.0, 2.0, 0.5), direction: DVec3::X };
+        let ray = Ray {
+            origin: DVec3::new(-5.0, 0.5, 0.5),
+            direction: DVec3::X,
+        };
+        assert_eq!(
+            intersect_box(&ray, DVec3::ZERO, DVec3::ONE),
+            Some((5.0, 6.0))
+        );
+        let miss = Ray {
+            origin: DVec3::new(-5.0, 2.0, 0.5),
+            direction: DVec3::X,
+        };
         assert_eq!(intersect_box(&miss, DVec3::ZERO, DVec3::ONE), None);
-        let inside = Ray { origin: DVec3::splat(0.5), direction: DVec3::Y };
-        assert_eq!(intersect_box(&inside, DVec3::ZERO, DVec3::ONE), Some((0.0, 0.5)));
+        let inside = Ray {
+            origin: DVec3::splat(0.5),
+            direction: DVec3::Y,
+        };
+        assert_eq!(
+            intersect_box(&inside, DVec3::ZERO, DVec3::ONE),
+            Some((0.0, 0.5))
+        );
     }
 
     #[test]

@@ -49,16 +49,25 @@ pub enum Error {
 impl Error {
     /// An invalid value at `key`.
     pub fn invalid(key: impl Into<String>, message: impl Into<String>) -> Error {
-        Error::Invalid { key: key.into(), message: message.into() }
+        Error::Invalid {
+            key: key.into(),
+            message: message.into(),
+        }
     }
 
     /// A file-level problem.
     pub fn file(path: impl Into<PathBuf>, message: impl Into<String>) -> Error {
-        Error::File { path: path.into(), message: message.into() }
+        Error::File {
+            path: path.into(),
+            message: message.into(),
+        }
     }
 
     /// An OS error on `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Error {
-        Error::Io { path: path.into(), source }
+        Error::Io {
+            path: path.into(),
+            source,
+        }
     }
 }

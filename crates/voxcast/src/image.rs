@@ -26,7 +26,11 @@ fn to_u8(v: f32) -> u8 {
 impl Image {
     /// A transparent image.
     pub fn new(width: u32, height: u32) -> Image {
-        Image { width, height, pixels: vec![Vec4::ZERO; width as usize * height as usize] }
+        Image {
+            width,
+            height,
+            pixels: vec![Vec4::ZERO; width as usize * height as usize],
+        }
     }
 
     /// 8-bit RGBA with straight (un-premultiplied) alpha, as PNG stores it.
@@ -34,7 +38,11 @@ impl Image {
         let mut out = Vec::with_capacity(self.pixels.len() * 4);
         for p in &self.pixels {
             let a = p.w.clamp(0.0, 1.0);
-            let rgb = if a > 0.0 { p.truncate() / a } else { glam::Vec3::ZERO };
+            let rgb = if a > 0.0 {
+                p.truncate() / a
+            } else {
+                glam::Vec3::ZERO
+            };
             out.extend_from_slice(&[to_u8(rgb.x), to_u8(rgb.y), to_u8(rgb.z), to_u8(a)]);
         }
         out
@@ -45,7 +53,11 @@ impl Image {
         let mut out = Vec::with_capacity(self.pixels.len() * 3);
         for p in &self.pixels {
             let t = 1.0 - p.w.clamp(0.0, 1.0);
-            out.extend_from_slice(&[to_u8(p.x + t * background[0]), to_u8(p.y + t * background[1]), to_u8(p.z + t * background[2])]);
+            out.extend_from_slice(&[
+                to_u8(p.x + t * background[0]),
+                to_u8(p.y + t * background[1]),
+                to_u8(p.z + t * background[2]),
+            ]);
         }
         out
     }
@@ -62,7 +74,9 @@ impl Image {
             enc.set_color(color);
             enc.set_depth(png::BitDepth::Eight);
             let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-            writer.write_image_data(&data).map_err(std::io::Error::other)?;
+            writer
+                .write_image_data(&data)
+                .map_err(std::io::Error::other)?;
             writer.finish().map_err(std::io::Error::other)
         })
     }
@@ -70,13 +84,22 @@ impl Image {
 
 /// Writes `path` through a temporary file beside it, renamed into place once complete, so a
 /// crash or a full disk never leaves a truncated output (and never touches an input).
-pub fn write_atomically(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => std::path::PathBuf::from("."),
     };
-    let name = path.file_name().ok_or_else(|| Error::file(path, "is not a file path"))?;
-    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::file(path, "is not a file path"))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     let result = (|| {
         let file = std::fs::File::create(&tmp)?;
         let mut buf = std::io::BufWriter::new(file);
@@ -112,7 +135,11 @@ mod tests {
         Image::new(3, 2).write_png(&path, None).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(&bytes[1..4], b"PNG");
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no temporary file left behind");
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            1,
+            "no temporary file left behind"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -39,7 +39,12 @@ pub struct Interval {
 /// Hands a ray the stretches of `span` that may hold something visible, front to back.
 pub trait IntervalIterator: Sync {
     /// Calls `visit` for each stretch in order; stops when it returns `Break`.
-    fn walk<V: FnMut(Interval) -> ControlFlow<()>>(&self, ray: &IndexRay, span: Interval, visit: V) -> ControlFlow<()>;
+    fn walk<V: FnMut(Interval) -> ControlFlow<()>>(
+        &self,
+        ray: &IndexRay,
+        span: Interval,
+        visit: V,
+    ) -> ControlFlow<()>;
 }
 
 /// No skipping: the whole ray inside the volume is one stretch.
@@ -48,7 +53,12 @@ pub struct WholeRay;
 
 impl IntervalIterator for WholeRay {
     #[inline(always)]
-    fn walk<V: FnMut(Interval) -> ControlFlow<()>>(&self, _ray: &IndexRay, span: Interval, mut visit: V) -> ControlFlow<()> {
+    fn walk<V: FnMut(Interval) -> ControlFlow<()>>(
+        &self,
+        _ray: &IndexRay,
+        span: Interval,
+        mut visit: V,
+    ) -> ControlFlow<()> {
         visit(span)
     }
 }

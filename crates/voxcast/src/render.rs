@@ -13,7 +13,10 @@ use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::integrate::{GradientOpacity, Integrator, RayInput, Scratch};
 use crate::interval::{IndexRay, IntervalIterator, WholeRay};
-use crate::sample::{prefilter_bspline, BSplineKernel, CatmullRomKernel, Cubic, Field, Interpolation, Nearest, Trilinear};
+use crate::sample::{
+    prefilter_bspline, BSplineKernel, CatmullRomKernel, Cubic, Field, Interpolation, Nearest,
+    Trilinear,
+};
 use crate::scene::{Mode, Scene};
 use crate::shade::{LightKind, Shader, MIN_GRADIENT};
 use crate::transfer::{Classification, Lut, PreIntegrated, TransferFunction};
@@ -46,7 +49,10 @@ macro_rules! with_field {
                 $body
             }),
             Interpolation::Tricubic => {
-                let c = $r.coefficients.as_deref().expect("coefficients are built for tricubic");
+                let c = $r
+                    .coefficients
+                    .as_deref()
+                    .expect("coefficients are built for tricubic");
                 let $field = &Cubic::<f32, BSplineKernel>::new(c, dims);
                 $body
             }
@@ -87,23 +93,49 @@ impl Renderer {
         scene.validate()?;
         let grid = volume.grid();
         if grid.dims.iter().any(|&n| n < 2) {
-            return Err(Error::invalid("volume", format!("{:?} is flat: rendering needs at least two grid points per axis", grid.dims)));
+            return Err(Error::invalid(
+                "volume",
+                format!(
+                    "{:?} is flat: rendering needs at least two grid points per axis",
+                    grid.dims
+                ),
+            ));
         }
         // Sample positions are f32 grid indices truncated without checks: keep every axis
         // well inside f32's exact integer range.
         if grid.dims.iter().any(|&n| n > 1 << 24) {
-            return Err(Error::invalid("volume", format!("{:?}: an axis over 2^24 grid points cannot be sampled in single precision", grid.dims)));
+            return Err(Error::invalid(
+                "volume",
+                format!(
+                    "{:?}: an axis over 2^24 grid points cannot be sampled in single precision",
+                    grid.dims
+                ),
+            ));
         }
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
-            .map_err(|e| Error::Unsupported(format!("cannot start {threads} render threads: {e}")))?;
-        let coefficients = (scene.render.interpolation == Interpolation::Tricubic)
-            .then(|| pool.install(|| with_voxels!(volume.data(), |v| prefilter_bspline(v, grid.dims))));
+            .map_err(|e| {
+                Error::Unsupported(format!("cannot start {threads} render threads: {e}"))
+            })?;
+        let coefficients = (scene.render.interpolation == Interpolation::Tricubic).then(|| {
+            pool.install(|| with_voxels!(volume.data(), |v| prefilter_bspline(v, grid.dims)))
+        });
         let tf = scene.transfer_function.resolve()?;
         let (lut, display_lut, preintegrated, gradient_opacity) = tables(scene, &volume, &tf);
         let camera = place_camera(scene, &volume)?;
-        Ok(Renderer { volume, coefficients, scene: scene.clone(), tf, lut, display_lut, preintegrated, gradient_opacity, camera, pool })
+        Ok(Renderer {
+            volume,
+            coefficients,
+            scene: scene.clone(),
+            tf,
+            lut,
+            display_lut,
+            preintegrated,
+            gradient_opacity,
+            camera,
+            pool,
+        })
     }
 
     /// The scene being rendered.
@@ -128,7 +160,9 @@ impl Renderer {
 
     /// Bytes held beyond the volume itself (prefilter coefficients, tables).
     pub fn extra_bytes(&self) -> usize {
-        self.coefficients.as_ref().map_or(0, |c| c.len() * 4) + (self.lut.len() + self.display_lut.len()) * 16 + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
+        self.coefficients.as_ref().map_or(0, |c| c.len() * 4)
+            + (self.lut.len() + self.display_lut.len()) * 16
+            + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
     }
 
     /// Renders one frame.
@@ -149,7 +183,12 @@ impl Renderer {
         let direction = (ray.direction / spacing).as_vec3a();
         let r = &self.scene.render;
         let offset = if r.jitter { jitter(r.seed, x, y) } else { 0.5 };
-        Some(RayInput { ray: IndexRay { origin, direction }, length: (t1 - t0) as f32, view: ray.direction.as_vec3a(), offset })
+        Some(RayInput {
+            ray: IndexRay { origin, direction },
+            length: (t1 - t0) as f32,
+            view: ray.direction.as_vec3a(),
+            offset,
+        })
     }
 
     /// The distance along pixel (x, y)'s ray, from the eye, of the first crossing of the iso
@@ -159,7 +198,9 @@ impl Renderer {
         let ray = self.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
         let (lo, hi) = self.volume.grid().bounds();
         let (t0, _) = intersect_box(&ray, lo, hi)?;
-        let hit = with_field!(self, |field| self.integrator().first_hit(field, &WholeRay, &input))?;
+        let hit = with_field!(self, |field| self
+            .integrator()
+            .first_hit(field, &WholeRay, &input))?;
         Some(t0 + hit as f64)
     }
 
@@ -175,7 +216,10 @@ impl Renderer {
             shininess: r.shading.shininess as f32,
             light: match r.shading.light {
                 LightKind::Headlight => None,
-                LightKind::Directional => r.shading.light_direction.map(|d| DVec3::from(d).normalize().as_vec3a()),
+                LightKind::Directional => r
+                    .shading
+                    .light_direction
+                    .map(|d| DVec3::from(d).normalize().as_vec3a()),
             },
         });
         Integrator {
@@ -191,7 +235,9 @@ impl Renderer {
             gradient_opacity: self.gradient_opacity.as_ref(),
             inv_two_spacing: (0.5 / DVec3::from(grid.spacing)).as_vec3a(),
             min_gradient: MIN_GRADIENT * (range.span() / h) as f32,
-            iso_value: r.iso_value.map_or(0.0, |v| self.tf.to_data(v, range) as f32),
+            iso_value: r
+                .iso_value
+                .map_or(0.0, |v| self.tf.to_data(v, range) as f32),
             refinement: r.refinement,
         }
     }
@@ -203,7 +249,12 @@ impl Renderer {
         self.render_with(field, &WholeRay, None)
     }
 
-    fn render_with<F: Field, I: IntervalIterator>(&self, field: &F, intervals: &I, progress: Option<Progress>) -> Frame {
+    fn render_with<F: Field, I: IntervalIterator>(
+        &self,
+        field: &F,
+        intervals: &I,
+        progress: Option<Progress>,
+    ) -> Frame {
         let (w, h) = (self.camera.width, self.camera.height);
         let tiles_x = w.div_ceil(TILE);
         let tiles = (tiles_x * h.div_ceil(TILE)) as usize;
@@ -221,7 +272,13 @@ impl Renderer {
                     for y in y0..y1 {
                         for x in x0..x1 {
                             let c = match self.ray_input(x, y) {
-                                Some(input) => integrator.integrate(field, intervals, &input, scratch, &mut samples),
+                                Some(input) => integrator.integrate(
+                                    field,
+                                    intervals,
+                                    &input,
+                                    scratch,
+                                    &mut samples,
+                                ),
                                 None => Vec4::ZERO,
                             };
                             pixels.push(c);
@@ -252,14 +309,20 @@ impl Renderer {
 
 /// The classification tables for a scene: one-step LUT, display LUT, pre-integration,
 /// gradient opacity.
-fn tables(scene: &Scene, volume: &Volume, tf: &TransferFunction) -> (Lut, Lut, Option<PreIntegrated>, Option<GradientOpacity>) {
+fn tables(
+    scene: &Scene,
+    volume: &Volume,
+    tf: &TransferFunction,
+) -> (Lut, Lut, Option<PreIntegrated>, Option<GradientOpacity>) {
     let r = &scene.render;
     let range = volume.range();
     // Opacity holds per unit_distance voxels; a step of `step` voxels takes α' = 1 − (1 − α)^ratio.
     let ratio = (r.step / tf.unit_distance) as f32;
     let lut = Lut::new(tf, range, ratio);
     let display_lut = Lut::new(tf, range, 1.0);
-    let preintegrated = (r.mode == Mode::Composite && r.classification == Classification::Preintegrated).then(|| PreIntegrated::new(tf, range, ratio));
+    let preintegrated = (r.mode == Mode::Composite
+        && r.classification == Classification::Preintegrated)
+        .then(|| PreIntegrated::new(tf, range, ratio));
     let gradient_opacity = tf.gradient_opacity.as_ref().map(|points| {
         let max = points.last().map_or(1.0, |p| p.0);
         let h = volume.grid().voxel_length();
@@ -279,12 +342,25 @@ fn place_camera(scene: &Scene, volume: &Volume) -> Result<Camera> {
     let eye = match c.eye {
         Some(e) => DVec3::from(e),
         None => {
-            let d = orbit(DVec3::from(c.direction).normalize(), up, c.azimuth, c.elevation);
+            let d = orbit(
+                DVec3::from(c.direction).normalize(),
+                up,
+                c.azimuth,
+                c.elevation,
+            );
             target + d * c.distance_factor * diagonal
         }
     };
     let im = &scene.image;
-    Camera::look_at(eye, target, up, c.projection, c.fov_y_deg, im.width, im.height)
+    Camera::look_at(
+        eye,
+        target,
+        up,
+        c.projection,
+        c.fov_y_deg,
+        im.width,
+        im.height,
+    )
 }
 
 /// A per-pixel sample offset in [0, 1), fixed by (seed, x, y): splitmix64 of the three.

@@ -88,10 +88,18 @@ impl TransferFunctionSpec {
         let mut tf = match &self.preset {
             Some(name) => preset(name).ok_or_else(|| {
                 let names: Vec<&str> = PRESETS.iter().map(|p| p.0).collect();
-                Error::invalid("transfer_function.preset", format!("unknown preset '{name}' (known: {})", names.join(", ")))
+                Error::invalid(
+                    "transfer_function.preset",
+                    format!("unknown preset '{name}' (known: {})", names.join(", ")),
+                )
             })?,
             None => {
-                let missing = |k: &str| Error::invalid(format!("transfer_function.{k}"), "is missing (give points or a preset)");
+                let missing = |k: &str| {
+                    Error::invalid(
+                        format!("transfer_function.{k}"),
+                        "is missing (give points or a preset)",
+                    )
+                };
                 TransferFunction {
                     space: TfSpace::Normalized,
                     opacity: self.opacity.clone().ok_or_else(|| missing("opacity"))?,
@@ -179,7 +187,12 @@ pub struct ImageSpec {
 
 impl Default for ImageSpec {
     fn default() -> Self {
-        ImageSpec { width: 512, height: 512, background: [0.0; 3], composite_background: false }
+        ImageSpec {
+            width: 512,
+            height: 512,
+            background: [0.0; 3],
+            composite_background: false,
+        }
     }
 }
 
@@ -245,7 +258,15 @@ pub struct ShadingSpec {
 
 impl Default for ShadingSpec {
     fn default() -> Self {
-        ShadingSpec { enabled: false, ambient: 0.2, diffuse: 0.7, specular: 0.3, shininess: 10.0, light: LightKind::Headlight, light_direction: None }
+        ShadingSpec {
+            enabled: false,
+            ambient: 0.2,
+            diffuse: 0.7,
+            specular: 0.3,
+            shininess: 10.0,
+            light: LightKind::Headlight,
+            light_direction: None,
+        }
     }
 }
 
@@ -303,11 +324,21 @@ impl Scene {
         let mut scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
-            let message = if path == "." { inner.to_string() } else { format!("{path}: {inner}") };
-            Error::Scene { path: origin.to_path_buf(), message }
+            let message = if path == "." {
+                inner.to_string()
+            } else {
+                format!("{path}: {inner}")
+            };
+            Error::Scene {
+                path: origin.to_path_buf(),
+                message,
+            }
         })?;
         scene.base_dir = origin.parent().map(Path::to_path_buf);
-        scene.validate().map_err(|e| Error::Scene { path: origin.to_path_buf(), message: e.to_string() })?;
+        scene.validate().map_err(|e| Error::Scene {
+            path: origin.to_path_buf(),
+            message: e.to_string(),
+        })?;
         Ok(scene)
     }
 
@@ -325,11 +356,25 @@ impl Scene {
     /// The built-in demo: Marschner–Lobb 128³, two thin shells of its signal, shaded.
     pub fn demo() -> Scene {
         let mut s = Scene {
-            volume: VolumeSpec { source: "marschner-lobb".into(), size: Some([128; 3]), dtype: Some("float32".into()), fetch: None, spacing: None },
+            volume: VolumeSpec {
+                source: "marschner-lobb".into(),
+                size: Some([128; 3]),
+                dtype: Some("float32".into()),
+                fetch: None,
+                spacing: None,
+            },
             transfer_function: TransferFunctionSpec {
                 preset: None,
                 space: Some(TfSpace::Normalized),
-                opacity: Some(vec![(0.0, 0.0), (0.44, 0.0), (0.5, 0.7), (0.56, 0.0), (0.78, 0.0), (0.84, 0.5), (0.9, 0.0)]),
+                opacity: Some(vec![
+                    (0.0, 0.0),
+                    (0.44, 0.0),
+                    (0.5, 0.7),
+                    (0.56, 0.0),
+                    (0.78, 0.0),
+                    (0.84, 0.5),
+                    (0.9, 0.0),
+                ]),
                 color: Some(vec![
                     (0.0, [0.1, 0.3, 1.0]),
                     (0.44, [0.2, 0.45, 1.0]),
@@ -341,12 +386,26 @@ impl Scene {
                 unit_distance: Some(1.0),
                 gradient_opacity: None,
             },
-            camera: CameraSpec { distance_factor: 1.9, ..Default::default() },
-            image: ImageSpec { background: [0.02, 0.02, 0.05], composite_background: true, ..Default::default() },
+            camera: CameraSpec {
+                distance_factor: 1.9,
+                ..Default::default()
+            },
+            image: ImageSpec {
+                background: [0.02, 0.02, 0.05],
+                composite_background: true,
+                ..Default::default()
+            },
             render: RenderSpec::default(),
             base_dir: None,
         };
-        s.render.shading = ShadingSpec { enabled: true, ambient: 0.25, diffuse: 0.7, specular: 0.4, shininess: 24.0, ..Default::default() };
+        s.render.shading = ShadingSpec {
+            enabled: true,
+            ambient: 0.25,
+            diffuse: 0.7,
+            specular: 0.4,
+            shininess: 24.0,
+            ..Default::default()
+        };
         s
     }
 
@@ -354,18 +413,37 @@ impl Scene {
     pub fn validate(&self) -> Result<()> {
         let r = &self.render;
         if !(r.step.is_finite() && r.step > 0.0) {
-            return Err(Error::invalid("render.step", format!("must be positive, got {}", r.step)));
+            return Err(Error::invalid(
+                "render.step",
+                format!("must be positive, got {}", r.step),
+            ));
         }
         if r.step < 1e-3 {
-            return Err(Error::invalid("render.step", format!("{} voxels is below the smallest supported step (0.001)", r.step)));
+            return Err(Error::invalid(
+                "render.step",
+                format!(
+                    "{} voxels is below the smallest supported step (0.001)",
+                    r.step
+                ),
+            ));
         }
         if !(r.early_termination > 0.0 && r.early_termination <= 1.0) {
-            return Err(Error::invalid("render.early_termination", format!("must be in (0, 1] (1 = off), got {}", r.early_termination)));
+            return Err(Error::invalid(
+                "render.early_termination",
+                format!("must be in (0, 1] (1 = off), got {}", r.early_termination),
+            ));
         }
         if r.mode == Mode::Isosurface {
             match r.iso_value {
-                None => return Err(Error::invalid("render.iso_value", "is required in isosurface mode")),
-                Some(v) if !v.is_finite() => return Err(Error::invalid("render.iso_value", "must be finite")),
+                None => {
+                    return Err(Error::invalid(
+                        "render.iso_value",
+                        "is required in isosurface mode",
+                    ))
+                }
+                Some(v) if !v.is_finite() => {
+                    return Err(Error::invalid("render.iso_value", "must be finite"))
+                }
                 _ => {}
             }
         }
@@ -376,60 +454,114 @@ impl Scene {
             ));
         }
         let s = &r.shading;
-        for (k, v) in [("ambient", s.ambient), ("diffuse", s.diffuse), ("specular", s.specular), ("shininess", s.shininess)] {
+        for (k, v) in [
+            ("ambient", s.ambient),
+            ("diffuse", s.diffuse),
+            ("specular", s.specular),
+            ("shininess", s.shininess),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::invalid(format!("render.shading.{k}"), format!("must be finite and ≥ 0, got {v}")));
+                return Err(Error::invalid(
+                    format!("render.shading.{k}"),
+                    format!("must be finite and ≥ 0, got {v}"),
+                ));
             }
         }
         if s.light == LightKind::Directional {
             match s.light_direction {
                 Some(d) if d.iter().all(|x| x.is_finite()) && d.iter().any(|&x| x != 0.0) => {}
-                _ => return Err(Error::invalid("render.shading.light_direction", "a directional light needs a finite, non-zero direction")),
+                _ => {
+                    return Err(Error::invalid(
+                        "render.shading.light_direction",
+                        "a directional light needs a finite, non-zero direction",
+                    ))
+                }
             }
         }
         let im = &self.image;
         if im.width == 0 || im.height == 0 {
-            return Err(Error::invalid("image", format!("width and height must be positive, got {}×{}", im.width, im.height)));
+            return Err(Error::invalid(
+                "image",
+                format!(
+                    "width and height must be positive, got {}×{}",
+                    im.width, im.height
+                ),
+            ));
         }
         if (im.width as u64) * (im.height as u64) > 1 << 28 {
-            return Err(Error::invalid("image", format!("{}×{} is more pixels than voxcast renders at once (2^28)", im.width, im.height)));
+            return Err(Error::invalid(
+                "image",
+                format!(
+                    "{}×{} is more pixels than voxcast renders at once (2^28)",
+                    im.width, im.height
+                ),
+            ));
         }
         if im.background.iter().any(|c| !(0.0..=1.0).contains(c)) {
-            return Err(Error::invalid("image.background", format!("components must be in [0, 1], got {:?}", im.background)));
+            return Err(Error::invalid(
+                "image.background",
+                format!("components must be in [0, 1], got {:?}", im.background),
+            ));
         }
         let c = &self.camera;
         if !(c.distance_factor.is_finite() && c.distance_factor > 0.0) {
-            return Err(Error::invalid("camera.distance_factor", format!("must be positive, got {}", c.distance_factor)));
+            return Err(Error::invalid(
+                "camera.distance_factor",
+                format!("must be positive, got {}", c.distance_factor),
+            ));
         }
         if !(c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0) {
-            return Err(Error::invalid("camera.fov_y_deg", format!("must be in (0, 180), got {}", c.fov_y_deg)));
+            return Err(Error::invalid(
+                "camera.fov_y_deg",
+                format!("must be in (0, 180), got {}", c.fov_y_deg),
+            ));
         }
         if c.direction.iter().all(|&x| x == 0.0) || c.direction.iter().any(|x| !x.is_finite()) {
-            return Err(Error::invalid("camera.direction", "must be finite and non-zero"));
+            return Err(Error::invalid(
+                "camera.direction",
+                "must be finite and non-zero",
+            ));
         }
         if !(c.azimuth.is_finite() && c.elevation.is_finite()) {
-            return Err(Error::invalid("camera", "azimuth and elevation must be finite"));
+            return Err(Error::invalid(
+                "camera",
+                "azimuth and elevation must be finite",
+            ));
         }
         self.transfer_function.resolve()?;
         let v = &self.volume;
         if v.source.is_empty() {
-            return Err(Error::invalid("volume.source", "is empty: name a generator or a file"));
+            return Err(Error::invalid(
+                "volume.source",
+                "is empty: name a generator or a file",
+            ));
         }
         if let Some(sp) = v.spacing {
             if sp.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-                return Err(Error::invalid("volume.spacing", format!("must be positive, got {sp:?}")));
+                return Err(Error::invalid(
+                    "volume.spacing",
+                    format!("must be positive, got {sp:?}"),
+                ));
             }
         }
         if v.fetch.is_none() && Generator::from_name(&v.source).is_some() {
             if let Some(size) = v.size {
                 if size.iter().any(|&n| n < 2) {
-                    return Err(Error::invalid("volume.size", format!("needs at least 2 points per axis, got {size:?}")));
+                    return Err(Error::invalid(
+                        "volume.size",
+                        format!("needs at least 2 points per axis, got {size:?}"),
+                    ));
                 }
             }
             if let Some(d) = &v.dtype {
                 match VoxelType::from_numpy_name(d) {
                     Some(VoxelType::F32 | VoxelType::U8 | VoxelType::U16) => {}
-                    _ => return Err(Error::invalid("volume.dtype", format!("synthetic volumes are float32, uint8 or uint16, not '{d}'"))),
+                    _ => {
+                        return Err(Error::invalid(
+                            "volume.dtype",
+                            format!("synthetic volumes are float32, uint8 or uint16, not '{d}'"),
+                        ))
+                    }
                 }
             }
         }
@@ -459,10 +591,13 @@ impl Scene {
         let v = &self.volume;
         let volume = match self.volume_path() {
             None => {
-                let generator = Generator::from_name(&v.source).expect("volume_path is None only for generators");
+                let generator = Generator::from_name(&v.source)
+                    .expect("volume_path is None only for generators");
                 let dtype = match &v.dtype {
                     None => VoxelType::F32,
-                    Some(d) => VoxelType::from_numpy_name(d).ok_or_else(|| Error::invalid("volume.dtype", format!("unknown type '{d}'")))?,
+                    Some(d) => VoxelType::from_numpy_name(d).ok_or_else(|| {
+                        Error::invalid("volume.dtype", format!("unknown type '{d}'"))
+                    })?,
                 };
                 generator.generate(v.size.unwrap_or([41, 41, 41]), dtype)?
             }
@@ -472,7 +607,10 @@ impl Scene {
                         Some(name) => format!(" (data set '{name}': run `scripts/fetch-data {name}`, or set VOXCAST_DATA)"),
                         None => String::new(),
                     };
-                    return Err(Error::file(&path, format!("volume.source: the file does not exist{hint}")));
+                    return Err(Error::file(
+                        &path,
+                        format!("volume.source: the file does not exist{hint}"),
+                    ));
                 }
                 read_file(&path)?
             }
@@ -500,4 +638,3 @@ pub fn data_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(".cache"));
     cache.join("voxcast").join("data")
 }
-

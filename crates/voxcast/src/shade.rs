@@ -54,7 +54,11 @@ impl Shader {
         let n_dot_l = n.dot(l).max(0.0);
         let h = (l + to_eye).normalize_or_zero();
         let n_dot_h = n.dot(h).max(0.0);
-        let spec = if self.specular > 0.0 && n_dot_l > 0.0 { self.specular * n_dot_h.powf(self.shininess) } else { 0.0 };
+        let spec = if self.specular > 0.0 && n_dot_l > 0.0 {
+            self.specular * n_dot_h.powf(self.shininess)
+        } else {
+            0.0
+        };
         let k = self.ambient + self.diffuse * n_dot_l;
         let a = c.w;
         // Straight colour c/α shaded is c·k + spec, clamped to 1; in weighted form ×α.
@@ -67,7 +71,13 @@ impl Shader {
 mod tests {
     use super::*;
 
-    const PHONG: Shader = Shader { ambient: 0.2, diffuse: 0.7, specular: 0.3, shininess: 10.0, light: None };
+    const PHONG: Shader = Shader {
+        ambient: 0.2,
+        diffuse: 0.7,
+        specular: 0.3,
+        shininess: 10.0,
+        light: None,
+    };
 
     #[test]
     fn headlight_facing_surface_gets_full_light() {
@@ -75,16 +85,25 @@ mod tests {
         let c = Vec4::new(0.5, 0.25, 0.0, 0.5);
         let s = PHONG.shade(c, Vec3A::new(0.0, 0.0, 2.0), Vec3A::Z, MIN_GRADIENT);
         // k = 0.2 + 0.7 = 0.9, spec = 0.3 (n·h = 1): rgb = c·0.9 + 0.3·0.5, clamped to α.
-        assert!((s - Vec4::new(0.5, 0.375, 0.15, 0.5)).abs().max_element() < 1e-6, "{s}");
+        assert!(
+            (s - Vec4::new(0.5, 0.375, 0.15, 0.5)).abs().max_element() < 1e-6,
+            "{s}"
+        );
         // Two-sided: the opposite gradient lights the same.
-        assert_eq!(PHONG.shade(c, Vec3A::new(0.0, 0.0, -2.0), Vec3A::Z, MIN_GRADIENT), s);
+        assert_eq!(
+            PHONG.shade(c, Vec3A::new(0.0, 0.0, -2.0), Vec3A::Z, MIN_GRADIENT),
+            s
+        );
     }
 
     #[test]
     fn vanishing_gradient_leaves_colour_unshaded() {
         let c = Vec4::new(0.1, 0.2, 0.3, 0.4);
         assert_eq!(PHONG.shade(c, Vec3A::ZERO, Vec3A::Z, MIN_GRADIENT), c);
-        assert_eq!(PHONG.shade(c, Vec3A::splat(f32::NAN), Vec3A::Z, MIN_GRADIENT), c);
+        assert_eq!(
+            PHONG.shade(c, Vec3A::splat(f32::NAN), Vec3A::Z, MIN_GRADIENT),
+            c
+        );
     }
 
     #[test]

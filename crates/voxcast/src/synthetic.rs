@@ -48,16 +48,41 @@ impl Generator {
     /// does, so that both render the same numbers).
     pub fn generate(self, size: [usize; 3], dtype: VoxelType) -> Result<Volume> {
         if size.iter().any(|&n| n < 2) {
-            return Err(Error::invalid("volume.size", format!("synthetic volumes need at least 2 points per axis, got {size:?}")));
+            return Err(Error::invalid(
+                "volume.size",
+                format!("synthetic volumes need at least 2 points per axis, got {size:?}"),
+            ));
         }
         let spacing = [0, 1, 2].map(|a| 2.0 / (size[a] - 1) as f64);
         let grid = Grid::new(size, spacing, [-1.0; 3])?;
         let coord = |a: usize, i: usize| -1.0 + i as f64 * spacing[a];
         match dtype {
-            VoxelType::F32 => Volume::from_vec(grid, parallel_map(size, |i, j, k| self.eval(coord(0, i), coord(1, j), coord(2, k)) as f32)),
-            VoxelType::U8 => Volume::from_vec(grid, parallel_map(size, |i, j, k| (self.eval(coord(0, i), coord(1, j), coord(2, k)) * 255.0).round_ties_even().clamp(0.0, 255.0) as u8)),
-            VoxelType::U16 => Volume::from_vec(grid, parallel_map(size, |i, j, k| (self.eval(coord(0, i), coord(1, j), coord(2, k)) * 65535.0).round_ties_even().clamp(0.0, 65535.0) as u16)),
-            other => Err(Error::invalid("volume.dtype", format!("synthetic volumes are float32, uint8 or uint16, not {other}"))),
+            VoxelType::F32 => Volume::from_vec(
+                grid,
+                parallel_map(size, |i, j, k| {
+                    self.eval(coord(0, i), coord(1, j), coord(2, k)) as f32
+                }),
+            ),
+            VoxelType::U8 => Volume::from_vec(
+                grid,
+                parallel_map(size, |i, j, k| {
+                    (self.eval(coord(0, i), coord(1, j), coord(2, k)) * 255.0)
+                        .round_ties_even()
+                        .clamp(0.0, 255.0) as u8
+                }),
+            ),
+            VoxelType::U16 => Volume::from_vec(
+                grid,
+                parallel_map(size, |i, j, k| {
+                    (self.eval(coord(0, i), coord(1, j), coord(2, k)) * 65535.0)
+                        .round_ties_even()
+                        .clamp(0.0, 65535.0) as u16
+                }),
+            ),
+            other => Err(Error::invalid(
+                "volume.dtype",
+                format!("synthetic volumes are float32, uint8 or uint16, not {other}"),
+            )),
         }
     }
 }
@@ -74,7 +99,11 @@ pub struct AnalyticField {
 impl AnalyticField {
     /// The exact field of `generator` for a grid of `size` points (values as float32 data).
     pub fn new(generator: Generator, size: [usize; 3]) -> AnalyticField {
-        AnalyticField { generator, dims: size, scale: [0, 1, 2].map(|a| 2.0 / (size[a] - 1) as f32) }
+        AnalyticField {
+            generator,
+            dims: size,
+            scale: [0, 1, 2].map(|a| 2.0 / (size[a] - 1) as f32),
+        }
     }
 }
 
@@ -84,7 +113,8 @@ impl crate::sample::Field for AnalyticField {
     }
 
     fn value(&self, p: glam::Vec3A) -> f32 {
-        let w = |a: usize| (-1.0 + p[a].clamp(0.0, (self.dims[a] - 1) as f32) * self.scale[a]) as f64;
+        let w =
+            |a: usize| (-1.0 + p[a].clamp(0.0, (self.dims[a] - 1) as f32) * self.scale[a]) as f64;
         self.generator.eval(w(0), w(1), w(2)) as f32
     }
 
@@ -95,7 +125,10 @@ impl crate::sample::Field for AnalyticField {
 
 /// Fills a grid of `size` points with `f(i, j, k)`, one z-slice per task (the trigonometry of
 /// a 512³ volume takes seconds on one core).
-fn parallel_map<T: Send + Default + Clone>(size: [usize; 3], f: impl Fn(usize, usize, usize) -> T + Sync) -> Vec<T> {
+fn parallel_map<T: Send + Default + Clone>(
+    size: [usize; 3],
+    f: impl Fn(usize, usize, usize) -> T + Sync,
+) -> Vec<T> {
     let slab = size[0] * size[1];
     let mut out = vec![T::default(); slab * size[2]];
     out.par_chunks_mut(slab).enumerate().for_each(|(k, slice)| {
@@ -126,7 +159,9 @@ mod tests {
     fn marschner_lobb_has_its_known_values_and_range() {
         // At the origin: (1 - 0 + 0.25 (1 + cos(12π))) / 2.5 = 1.5 / 2.5.
         assert!((marschner_lobb(0.0, 0.0, 0.0) - 0.6).abs() < 1e-12);
-        let v = Generator::MarschnerLobb.generate([41, 41, 41], VoxelType::F32).unwrap();
+        let v = Generator::MarschnerLobb
+            .generate([41, 41, 41], VoxelType::F32)
+            .unwrap();
         let r = v.range();
         assert!(r.min >= 0.0 && r.max <= 1.0 && r.max - r.min > 0.9, "{r:?}");
         assert_eq!(v.grid().spacing, [0.05; 3]);

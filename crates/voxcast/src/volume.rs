@@ -167,14 +167,38 @@ pub enum VoxelData {
 macro_rules! with_voxels {
     ($data:expr, |$v:ident| $body:expr) => {
         match $data {
-            $crate::volume::VoxelData::U8(x) => { let $v = x.as_slice(); $body }
-            $crate::volume::VoxelData::I8(x) => { let $v = x.as_slice(); $body }
-            $crate::volume::VoxelData::U16(x) => { let $v = x.as_slice(); $body }
-            $crate::volume::VoxelData::I16(x) => { let $v = x.as_slice(); $body }
-            $crate::volume::VoxelData::U32(x) => { let $v = x.as_slice(); $body }
-            $crate::volume::VoxelData::I32(x) => { let $v = x.as_slice(); $body }
-            $crate::volume::VoxelData::F32(x) => { let $v = x.as_slice(); $body }
-            $crate::volume::VoxelData::F64(x) => { let $v = x.as_slice(); $body }
+            $crate::volume::VoxelData::U8(x) => {
+                let $v = x.as_slice();
+                $body
+            }
+            $crate::volume::VoxelData::I8(x) => {
+                let $v = x.as_slice();
+                $body
+            }
+            $crate::volume::VoxelData::U16(x) => {
+                let $v = x.as_slice();
+                $body
+            }
+            $crate::volume::VoxelData::I16(x) => {
+                let $v = x.as_slice();
+                $body
+            }
+            $crate::volume::VoxelData::U32(x) => {
+                let $v = x.as_slice();
+                $body
+            }
+            $crate::volume::VoxelData::I32(x) => {
+                let $v = x.as_slice();
+                $body
+            }
+            $crate::volume::VoxelData::F32(x) => {
+                let $v = x.as_slice();
+                $body
+            }
+            $crate::volume::VoxelData::F64(x) => {
+                let $v = x.as_slice();
+                $body
+            }
         }
     };
 }
@@ -228,7 +252,12 @@ pub struct Grid {
 impl Grid {
     /// A grid with identity direction.
     pub fn new(dims: [usize; 3], spacing: [f64; 3], origin: [f64; 3]) -> Result<Grid> {
-        let grid = Grid { dims, spacing, origin, direction: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] };
+        let grid = Grid {
+            dims,
+            spacing,
+            origin,
+            direction: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        };
         grid.validate()?;
         Ok(grid)
     }
@@ -237,23 +266,41 @@ impl Grid {
     /// [`MAX_VOXELS`], spacing finite and positive.
     pub fn validate(&self) -> Result<()> {
         if self.dims.iter().any(|&d| d == 0) {
-            return Err(Error::invalid("volume.dims", format!("every axis needs at least one grid point, got {:?}", self.dims)));
+            return Err(Error::invalid(
+                "volume.dims",
+                format!(
+                    "every axis needs at least one grid point, got {:?}",
+                    self.dims
+                ),
+            ));
         }
-        let total = self.dims.iter().try_fold(1u64, |acc, &d| acc.checked_mul(d as u64));
+        let total = self
+            .dims
+            .iter()
+            .try_fold(1u64, |acc, &d| acc.checked_mul(d as u64));
         match total {
             Some(n) if n <= MAX_VOXELS => {}
             _ => {
                 return Err(Error::invalid(
                     "volume.dims",
-                    format!("{:?} is more than the {} voxels voxcast accepts", self.dims, MAX_VOXELS),
+                    format!(
+                        "{:?} is more than the {} voxels voxcast accepts",
+                        self.dims, MAX_VOXELS
+                    ),
                 ))
             }
         }
         if self.spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-            return Err(Error::invalid("volume.spacing", format!("must be finite and positive, got {:?}", self.spacing)));
+            return Err(Error::invalid(
+                "volume.spacing",
+                format!("must be finite and positive, got {:?}", self.spacing),
+            ));
         }
         if self.origin.iter().any(|o| !o.is_finite()) {
-            return Err(Error::invalid("volume.origin", format!("must be finite, got {:?}", self.origin)));
+            return Err(Error::invalid(
+                "volume.origin",
+                format!("must be finite, got {:?}", self.origin),
+            ));
         }
         Ok(())
     }
@@ -334,12 +381,24 @@ impl Volume {
         if data.len() != grid.voxel_count() {
             return Err(Error::invalid(
                 "volume",
-                format!("{} voxels stored for a {:?} grid ({} grid points)", data.len(), grid.dims, grid.voxel_count()),
+                format!(
+                    "{} voxels stored for a {:?} grid ({} grid points)",
+                    data.len(),
+                    grid.dims,
+                    grid.voxel_count()
+                ),
             ));
         }
         let (range, non_finite) = with_voxels!(&data, |v| value_range(v));
-        let range = range.ok_or_else(|| Error::invalid("volume", "no finite voxel value (all NaN or infinite)"))?;
-        Ok(Volume { grid, data, range, non_finite })
+        let range = range.ok_or_else(|| {
+            Error::invalid("volume", "no finite voxel value (all NaN or infinite)")
+        })?;
+        Ok(Volume {
+            grid,
+            data,
+            range,
+            non_finite,
+        })
     }
 
     /// Builds a volume from a vector of voxels, x fastest.
@@ -359,7 +418,13 @@ impl Volume {
     pub fn with_geometry(mut self, grid: Grid) -> Result<Volume> {
         grid.validate()?;
         if grid.dims != self.grid.dims {
-            return Err(Error::invalid("volume.dims", format!("{:?} does not match the data's {:?}", grid.dims, self.grid.dims)));
+            return Err(Error::invalid(
+                "volume.dims",
+                format!(
+                    "{:?} does not match the data's {:?}",
+                    grid.dims, self.grid.dims
+                ),
+            ));
         }
         self.grid = grid;
         Ok(self)

@@ -17,14 +17,29 @@ impl Integrator<'_> {
     /// segment end point (pre-integration reuses it as the next segment's front).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn segment<F: Field>(&self, field: &F, input: &RayInput, lattice: &Lattice, t: f32, len: f32, p: Vec3A, cache: &mut (f32, f32)) -> Vec4 {
+    fn segment<F: Field>(
+        &self,
+        field: &F,
+        input: &RayInput,
+        lattice: &Lattice,
+        t: f32,
+        len: f32,
+        p: Vec3A,
+        cache: &mut (f32, f32),
+    ) -> Vec4 {
         let mut c = match self.classification {
             Classification::Post => self.lut.lookup(field.value(p)),
             Classification::Pre => field.classified(p, &|v| self.lut.lookup(v)),
             Classification::Preintegrated => {
-                let table = self.preintegrated.expect("pre-integrated table built for this classification");
+                let table = self
+                    .preintegrated
+                    .expect("pre-integrated table built for this classification");
                 let (ta, tb) = (t - 0.5 * len, t + 0.5 * len);
-                let front = if cache.0 == ta { cache.1 } else { field.value(input.ray.at(ta)) };
+                let front = if cache.0 == ta {
+                    cache.1
+                } else {
+                    field.value(input.ray.at(ta))
+                };
                 let back = field.value(input.ray.at(tb));
                 *cache = (tb, back);
                 table.lookup(front, back)
@@ -79,7 +94,15 @@ impl Integrator<'_> {
                     let mut kf = range.start as f32;
                     for k in range.start..full_end {
                         let p = base + delta * kf;
-                        let c = self.segment(field, input, lattice, (kf + lattice.offset) * step, step, p, &mut cache);
+                        let c = self.segment(
+                            field,
+                            input,
+                            lattice,
+                            (kf + lattice.offset) * step,
+                            step,
+                            p,
+                            &mut cache,
+                        );
                         kf += 1.0;
                         colour += c * transmittance;
                         transmittance *= 1.0 - c.w;
@@ -90,7 +113,15 @@ impl Integrator<'_> {
                     }
                     if range.end > full_end {
                         let (t, len) = lattice.sample(lattice.full);
-                        let c = self.segment(field, input, lattice, t, len, input.ray.at(t), &mut cache);
+                        let c = self.segment(
+                            field,
+                            input,
+                            lattice,
+                            t,
+                            len,
+                            input.ray.at(t),
+                            &mut cache,
+                        );
                         colour += c * transmittance;
                         transmittance *= 1.0 - c.w;
                     }
@@ -117,7 +148,11 @@ impl Integrator<'_> {
                         *samples += 1;
                         let (t, len) = lattice.sample(k);
                         // The same positions as front to back, so the two orders agree.
-                        let p = if k < lattice.full { base + delta * k as f32 } else { input.ray.at(t) };
+                        let p = if k < lattice.full {
+                            base + delta * k as f32
+                        } else {
+                            input.ray.at(t)
+                        };
                         let c = self.segment(field, input, lattice, t, len, p, &mut cache);
                         // Eq. 5: C = C(1 − αₛ) + αₛcₛ; α = α(1 − αₛ) + αₛ.
                         acc = acc * (1.0 - c.w) + c;

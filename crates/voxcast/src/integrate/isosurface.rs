@@ -18,7 +18,13 @@ const SECANT_STEPS: u32 = 6;
 
 impl Integrator<'_> {
     /// Where between `ta` (value `va`) and `tb` (value `vb`) the field crosses the iso value.
-    pub(super) fn refine<F: Field>(&self, field: &F, input: &RayInput, (mut ta, mut va): (f32, f32), (mut tb, mut vb): (f32, f32)) -> f32 {
+    pub(super) fn refine<F: Field>(
+        &self,
+        field: &F,
+        input: &RayInput,
+        (mut ta, mut va): (f32, f32),
+        (mut tb, mut vb): (f32, f32),
+    ) -> f32 {
         let iso = self.iso_value;
         let steps = match self.refinement {
             Refinement::Bisection => BISECTION_STEPS,
@@ -77,7 +83,11 @@ impl Integrator<'_> {
                 if da == 0.0 {
                     // Landed exactly on the surface at the previous sample: counted there.
                 } else if db == 0.0 || (da < 0.0) != (db < 0.0) {
-                    let th = if db == 0.0 { t } else { self.refine(field, input, prev, (t, v)) };
+                    let th = if db == 0.0 {
+                        t
+                    } else {
+                        self.refine(field, input, prev, (t, v))
+                    };
                     hit(th)?;
                 }
                 prev = (t, v);
@@ -103,7 +113,12 @@ impl Integrator<'_> {
         self.crossings(field, intervals, input, lattice, span, samples, |t| {
             let p = input.ray.at(t);
             let c = match &self.shader {
-                Some(shader) => shader.shade(base, field.gradient(p, self.inv_two_spacing), input.view, self.min_gradient),
+                Some(shader) => shader.shade(
+                    base,
+                    field.gradient(p, self.inv_two_spacing),
+                    input.view,
+                    self.min_gradient,
+                ),
                 None => base,
             };
             acc += c * (1.0 - acc.w);
@@ -118,9 +133,17 @@ impl Integrator<'_> {
 
     /// The distance of the ray's first crossing of the iso value, if any (for picking and
     /// tests).
-    pub fn first_hit<F: Field, I: IntervalIterator>(&self, field: &F, intervals: &I, input: &RayInput) -> Option<f32> {
+    pub fn first_hit<F: Field, I: IntervalIterator>(
+        &self,
+        field: &F,
+        intervals: &I,
+        input: &RayInput,
+    ) -> Option<f32> {
         let lattice = Lattice::new(input.length, self.step, input.offset);
-        let span = Interval { t0: 0.0, t1: input.length };
+        let span = Interval {
+            t0: 0.0,
+            t1: input.length,
+        };
         let mut first = None;
         let mut samples = 0;
         self.crossings(field, intervals, input, &lattice, span, &mut samples, |t| {

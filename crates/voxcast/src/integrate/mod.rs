@@ -40,7 +40,12 @@ impl Lattice {
         let last = (length - n * step).max(0.0);
         // Drop slivers: a last segment under a thousandth of a step carries nothing visible.
         let last = if last > step * 1e-3 { last } else { 0.0 };
-        Lattice { step, offset, full, last }
+        Lattice {
+            step,
+            offset,
+            full,
+            last,
+        }
     }
 
     /// Number of segments (samples).
@@ -55,7 +60,10 @@ impl Lattice {
         if k < self.full {
             ((k as f32 + self.offset) * self.step, self.step)
         } else {
-            (self.full as f32 * self.step + self.offset * self.last, self.last)
+            (
+                self.full as f32 * self.step + self.offset * self.last,
+                self.last,
+            )
         }
     }
 
@@ -63,7 +71,8 @@ impl Lattice {
     #[inline]
     pub fn segments(&self, iv: Interval) -> std::ops::Range<u32> {
         let first = ((iv.t0 / self.step - self.offset).ceil().max(0.0) as u32).min(self.count());
-        let mut end = (((iv.t1 / self.step - self.offset).floor() + 1.0).max(0.0) as u32).min(self.full);
+        let mut end =
+            (((iv.t1 / self.step - self.offset).floor() + 1.0).max(0.0) as u32).min(self.full);
         // The shortened last segment's sample is off the step lattice: decide it directly.
         if self.last > 0.0 && end == self.full {
             let t = self.sample(self.full).0;
@@ -120,15 +129,27 @@ impl GradientOpacity {
     /// Tabulates `factor(m)` for m in [0, max_magnitude]; beyond it the last value holds.
     pub fn new(factor: impl Fn(f64) -> f64, max_magnitude: f64, normalize: f32) -> GradientOpacity {
         let n = 1024;
-        let max = if max_magnitude > 0.0 { max_magnitude } else { 1.0 };
-        let table = (0..n).map(|i| factor(i as f64 * max / (n - 1) as f64) as f32).collect();
-        GradientOpacity { table, scale: ((n - 1) as f64 / max) as f32, normalize }
+        let max = if max_magnitude > 0.0 {
+            max_magnitude
+        } else {
+            1.0
+        };
+        let table = (0..n)
+            .map(|i| factor(i as f64 * max / (n - 1) as f64) as f32)
+            .collect();
+        GradientOpacity {
+            table,
+            scale: ((n - 1) as f64 / max) as f32,
+            normalize,
+        }
     }
 
     /// The factor for a world-space gradient length.
     #[inline]
     pub fn factor(&self, gradient_length: f32) -> f32 {
-        let x = (gradient_length * self.normalize * self.scale).max(0.0).min((self.table.len() - 1) as f32);
+        let x = (gradient_length * self.normalize * self.scale)
+            .max(0.0)
+            .min((self.table.len() - 1) as f32);
         let i = (x as usize).min(self.table.len() - 2);
         let f = x - i as f32;
         self.table[i] + (self.table[i + 1] - self.table[i]) * f
@@ -158,12 +179,26 @@ pub struct Scratch {
 impl Integrator<'_> {
     /// Integrates one ray; returns opacity-weighted RGBA and adds the samples taken.
     #[inline]
-    pub fn integrate<F: Field, I: IntervalIterator>(&self, field: &F, intervals: &I, input: &RayInput, scratch: &mut Scratch, samples: &mut u64) -> Vec4 {
+    pub fn integrate<F: Field, I: IntervalIterator>(
+        &self,
+        field: &F,
+        intervals: &I,
+        input: &RayInput,
+        scratch: &mut Scratch,
+        samples: &mut u64,
+    ) -> Vec4 {
         let lattice = Lattice::new(input.length, self.step, input.offset);
-        let span = Interval { t0: 0.0, t1: input.length };
+        let span = Interval {
+            t0: 0.0,
+            t1: input.length,
+        };
         match self.mode {
-            Mode::Composite => self.composite(field, intervals, input, &lattice, span, scratch, samples),
-            Mode::Mip | Mode::Minip | Mode::Average => self.project(field, intervals, input, &lattice, span, samples),
+            Mode::Composite => {
+                self.composite(field, intervals, input, &lattice, span, scratch, samples)
+            }
+            Mode::Mip | Mode::Minip | Mode::Average => {
+                self.project(field, intervals, input, &lattice, span, samples)
+            }
             Mode::Isosurface => self.isosurface(field, intervals, input, &lattice, span, samples),
         }
     }

@@ -11,23 +11,53 @@ use crate::synthetic::{AnalyticField, Generator};
 use crate::transfer::TfSpace;
 use crate::volume::VoxelType;
 
-fn scene(source: &str, size: usize, tf: TransferFunctionSpec, render: RenderSpec, px: u32) -> Scene {
+fn scene(
+    source: &str,
+    size: usize,
+    tf: TransferFunctionSpec,
+    render: RenderSpec,
+    px: u32,
+) -> Scene {
     Scene {
-        volume: VolumeSpec { source: source.into(), size: Some([size; 3]), dtype: None, fetch: None, spacing: None },
+        volume: VolumeSpec {
+            source: source.into(),
+            size: Some([size; 3]),
+            dtype: None,
+            fetch: None,
+            spacing: None,
+        },
         transfer_function: tf,
         camera: Default::default(),
-        image: ImageSpec { width: px, height: px, ..Default::default() },
+        image: ImageSpec {
+            width: px,
+            height: px,
+            ..Default::default()
+        },
         render,
         base_dir: None,
     }
 }
 
-fn tf(space: TfSpace, opacity: Vec<(f64, f64)>, color: Vec<(f64, [f64; 3])>, unit: f64) -> TransferFunctionSpec {
-    TransferFunctionSpec { preset: None, space: Some(space), opacity: Some(opacity), color: Some(color), unit_distance: Some(unit), gradient_opacity: None }
+fn tf(
+    space: TfSpace,
+    opacity: Vec<(f64, f64)>,
+    color: Vec<(f64, [f64; 3])>,
+    unit: f64,
+) -> TransferFunctionSpec {
+    TransferFunctionSpec {
+        preset: None,
+        space: Some(space),
+        opacity: Some(opacity),
+        color: Some(color),
+        unit_distance: Some(unit),
+        gradient_opacity: None,
+    }
 }
 
 fn renderer(s: &Scene, threads: usize) -> Renderer {
-    let volume = s.load_volume(&|_| unreachable!("synthetic volumes only")).unwrap();
+    let volume = s
+        .load_volume(&|_| unreachable!("synthetic volumes only"))
+        .unwrap();
     Renderer::new(s, Arc::new(volume), threads).unwrap()
 }
 
@@ -44,7 +74,11 @@ fn centre(r: &Renderer, img: &crate::image::Image) -> Vec4 {
 }
 
 fn max_diff(a: &crate::image::Image, b: &crate::image::Image) -> f32 {
-    a.pixels.iter().zip(&b.pixels).map(|(p, q)| (*p - *q).abs().max_element()).fold(0.0, f32::max)
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(p, q)| (*p - *q).abs().max_element())
+        .fold(0.0, f32::max)
 }
 
 #[test]
@@ -54,12 +88,30 @@ fn homogeneous_slab_opacity_is_one_minus_exp_mu_l() {
     let mu = -(1.0 - alpha0).ln(); // per voxel (unit_distance = 1)
     let want = 1.0 - (-mu * 16.0).exp();
     for step in [0.05, 0.1, 0.37, 1.0, 2.5] {
-        let render = RenderSpec { step, early_termination: 1.0, ..Default::default() };
-        let mut s = scene("box", 17, tf(TfSpace::Data, vec![(0.0, alpha0)], vec![(0.0, [1.0, 1.0, 1.0])], 1.0), render, 9);
+        let render = RenderSpec {
+            step,
+            early_termination: 1.0,
+            ..Default::default()
+        };
+        let mut s = scene(
+            "box",
+            17,
+            tf(
+                TfSpace::Data,
+                vec![(0.0, alpha0)],
+                vec![(0.0, [1.0, 1.0, 1.0])],
+                1.0,
+            ),
+            render,
+            9,
+        );
         along_x(&mut s);
         let r = renderer(&s, 1);
         let got = centre(&r, &r.render(None).image).w as f64;
-        assert!((got - want).abs() < 1e-3, "step {step}: α = {got}, want {want}");
+        assert!(
+            (got - want).abs() < 1e-3,
+            "step {step}: α = {got}, want {want}"
+        );
     }
 }
 
@@ -68,7 +120,10 @@ fn front_to_back_equals_back_to_front() {
     let ml = crate::transfer::preset("marschner-lobb").unwrap();
     let spec = tf(TfSpace::Normalized, ml.opacity, ml.color, 0.5);
     for shading in [false, true] {
-        let mut render = RenderSpec { early_termination: 1.0, ..Default::default() };
+        let mut render = RenderSpec {
+            early_termination: 1.0,
+            ..Default::default()
+        };
         render.shading.enabled = shading;
         let s = scene("marschner-lobb", 41, spec.clone(), render.clone(), 64);
         let a = renderer(&s, 2).render(None);
@@ -78,19 +133,31 @@ fn front_to_back_equals_back_to_front() {
         assert_eq!(a.samples, b.samples);
         let d = max_diff(&a.image, &b.image);
         assert!(d < 1.0 / 255.0, "shading {shading}: max difference {d}");
-        assert!(a.image.pixels.iter().any(|p| p.w > 0.5), "the scene is not empty");
+        assert!(
+            a.image.pixels.iter().any(|p| p.w > 0.5),
+            "the scene is not empty"
+        );
     }
 }
 
 fn grey_ramp() -> TransferFunctionSpec {
-    tf(TfSpace::Normalized, vec![(0.0, 1.0), (1.0, 1.0)], vec![(0.0, [0.0; 3]), (1.0, [1.0; 3])], 1.0)
+    tf(
+        TfSpace::Normalized,
+        vec![(0.0, 1.0), (1.0, 1.0)],
+        vec![(0.0, [0.0; 3]), (1.0, [1.0; 3])],
+        1.0,
+    )
 }
 
 #[test]
 fn projections_of_a_ramp_give_their_known_values() {
     // The ramp runs along x: a ray along x sees 0 → 1 (max 1, min 0, mean 1/2).
     for (mode, want) in [(Mode::Mip, 1.0), (Mode::Minip, 0.0), (Mode::Average, 0.5)] {
-        let render = RenderSpec { mode, step: 0.25, ..Default::default() };
+        let render = RenderSpec {
+            mode,
+            step: 0.25,
+            ..Default::default()
+        };
         let mut s = scene("ramp", 33, grey_ramp(), render, 9);
         along_x(&mut s);
         let r = renderer(&s, 1);
@@ -99,13 +166,25 @@ fn projections_of_a_ramp_give_their_known_values() {
         // ramp) inside the ends; the mean of a linear ramp is exact. The display table adds
         // at most half an entry (1/8190).
         let lut = 0.5 / 4095.0;
-        let tolerance = if mode == Mode::Average { lut + 1e-5 } else { 0.5 * 0.25 / 32.0 + lut };
-        assert!((c.x - want).abs() < tolerance, "{mode:?}: grey {}, want {want}", c.x);
+        let tolerance = if mode == Mode::Average {
+            lut + 1e-5
+        } else {
+            0.5 * 0.25 / 32.0 + lut
+        };
+        assert!(
+            (c.x - want).abs() < tolerance,
+            "{mode:?}: grey {}, want {want}",
+            c.x
+        );
         assert_eq!(c.w, 1.0);
     }
     // Looking along y, each ray sees one value: x at its pixel, the same in all three modes.
     for mode in [Mode::Mip, Mode::Minip, Mode::Average] {
-        let render = RenderSpec { mode, step: 0.25, ..Default::default() };
+        let render = RenderSpec {
+            mode,
+            step: 0.25,
+            ..Default::default()
+        };
         let mut s = scene("ramp", 33, grey_ramp(), render, 33);
         s.camera.projection = Projection::Orthographic;
         s.camera.direction = [0.0, -1.0, 0.0];
@@ -113,10 +192,20 @@ fn projections_of_a_ramp_give_their_known_values() {
         let img = r.render(None).image;
         let row = (r.camera().height / 2 * r.camera().width) as usize;
         let greys: Vec<f32> = (0..33).map(|x| img.pixels[row + x].x).collect();
-        let hit: Vec<f32> = (0..33).filter(|&x| img.pixels[row + x].w > 0.0).map(|x| greys[x]).collect();
+        let hit: Vec<f32> = (0..33)
+            .filter(|&x| img.pixels[row + x].w > 0.0)
+            .map(|x| greys[x])
+            .collect();
         // Left to right, x grows (eye on −y, up z: image right is +x).
-        assert!(hit.len() > 10 && hit.windows(2).all(|w| w[1] > w[0]), "{mode:?}: {greys:?}");
-        for (x, g) in greys.iter().enumerate().filter(|(x, _)| img.pixels[row + x].w > 0.0) {
+        assert!(
+            hit.len() > 10 && hit.windows(2).all(|w| w[1] > w[0]),
+            "{mode:?}: {greys:?}"
+        );
+        for (x, g) in greys
+            .iter()
+            .enumerate()
+            .filter(|(x, _)| img.pixels[row + x].w > 0.0)
+        {
             let ray = r.camera().ray(x as f64 + 0.5, 16.5);
             let want = ((ray.origin.x + 1.0) / 2.0) as f32;
             if (0.02..0.98).contains(&want) {
@@ -136,8 +225,15 @@ fn images_do_not_depend_on_the_thread_count_and_jitter_is_seeded() {
     let one = renderer(&s, 1).render(None).image;
     let two = renderer(&s, 2).render(None).image;
     let three = renderer(&s, 3).render(None).image;
-    assert!(one == two && two == three, "bit-identical across thread counts");
-    assert_eq!(renderer(&s, 2).render(None).image, one, "deterministic without jitter");
+    assert!(
+        one == two && two == three,
+        "bit-identical across thread counts"
+    );
+    assert_eq!(
+        renderer(&s, 2).render(None).image,
+        one,
+        "deterministic without jitter"
+    );
     let mut j = s.clone();
     j.render.jitter = true;
     j.render.seed = 7;
@@ -146,16 +242,35 @@ fn images_do_not_depend_on_the_thread_count_and_jitter_is_seeded() {
     assert_eq!(a, b, "jitter is deterministic for a seed");
     assert_ne!(a, one, "jitter moves samples");
     j.render.seed = 8;
-    assert_ne!(renderer(&j, 2).render(None).image, a, "another seed, another pattern");
+    assert_ne!(
+        renderer(&j, 2).render(None).image,
+        a,
+        "another seed, another pattern"
+    );
 }
 
 #[test]
 fn isosurface_of_a_sphere_lies_at_its_radius() {
     // value = 1 − r, so the 0.5 isosurface is the sphere r = 0.5.
-    for refinement in [crate::scene::Refinement::Bisection, crate::scene::Refinement::Secant] {
-        let mut render = RenderSpec { mode: Mode::Isosurface, iso_value: Some(0.5), step: 1.0, refinement, ..Default::default() };
+    for refinement in [
+        crate::scene::Refinement::Bisection,
+        crate::scene::Refinement::Secant,
+    ] {
+        let mut render = RenderSpec {
+            mode: Mode::Isosurface,
+            iso_value: Some(0.5),
+            step: 1.0,
+            refinement,
+            ..Default::default()
+        };
         render.shading.enabled = true;
-        let s = scene("sphere", 64, tf(TfSpace::Data, vec![(0.0, 1.0)], vec![(0.0, [1.0; 3])], 1.0), render, 48);
+        let s = scene(
+            "sphere",
+            64,
+            tf(TfSpace::Data, vec![(0.0, 1.0)], vec![(0.0, [1.0; 3])], 1.0),
+            render,
+            48,
+        );
         let r = renderer(&s, 1);
         let voxel = 2.0 / 63.0;
         let mut hits = 0;
@@ -164,14 +279,20 @@ fn isosurface_of_a_sphere_lies_at_its_radius() {
                 if let Some(t) = r.first_hit(x, y) {
                     let ray = r.camera().ray(x as f64 + 0.5, y as f64 + 0.5);
                     let radius = (ray.origin + ray.direction * t).length();
-                    assert!((radius - 0.5).abs() < 0.05 * voxel, "{refinement:?} pixel ({x},{y}): radius {radius}");
+                    assert!(
+                        (radius - 0.5).abs() < 0.05 * voxel,
+                        "{refinement:?} pixel ({x},{y}): radius {radius}"
+                    );
                     hits += 1;
                 }
             }
         }
         assert!(hits > 100, "the sphere is hit ({hits} rays)");
         let img = r.render(None).image;
-        assert!(img.pixels.iter().filter(|p| p.w == 1.0).count() == hits, "every hit ray is opaque");
+        assert!(
+            img.pixels.iter().filter(|p| p.w == 1.0).count() == hits,
+            "every hit ray is opaque"
+        );
     }
 }
 
@@ -182,18 +303,31 @@ fn every_mode_filter_and_classification_renders() {
     let ml = crate::transfer::preset("marschner-lobb").unwrap();
     let spec = tf(TfSpace::Normalized, ml.opacity, ml.color, 1.0);
     for interpolation in Interpolation::ALL {
-        for classification in [Classification::Post, Classification::Pre, Classification::Preintegrated] {
+        for classification in [
+            Classification::Post,
+            Classification::Pre,
+            Classification::Preintegrated,
+        ] {
             if classification == Classification::Pre && interpolation == Interpolation::Tricubic {
                 continue;
             }
             for dtype in ["float32", "uint8", "uint16"] {
-                let render = RenderSpec { interpolation, classification, ..Default::default() };
+                let render = RenderSpec {
+                    interpolation,
+                    classification,
+                    ..Default::default()
+                };
                 let mut s = scene("marschner-lobb", 21, spec.clone(), render, 24);
                 s.volume.dtype = Some(dtype.into());
                 let f = renderer(&s, 2).render(None);
                 let visible = f.image.pixels.iter().filter(|p| p.w > 0.05).count();
-                assert!(visible > 50, "{interpolation:?} {classification:?} {dtype}: {visible} visible pixels");
-                assert!(f.image.pixels.iter().all(|p| p.is_finite() && p.w <= 1.0 + 1e-5 && p.truncate().max_element() <= p.w + 1e-5));
+                assert!(
+                    visible > 50,
+                    "{interpolation:?} {classification:?} {dtype}: {visible} visible pixels"
+                );
+                assert!(f.image.pixels.iter().all(|p| p.is_finite()
+                    && p.w <= 1.0 + 1e-5
+                    && p.truncate().max_element() <= p.w + 1e-5));
             }
         }
     }
@@ -202,8 +336,17 @@ fn every_mode_filter_and_classification_renders() {
 #[test]
 fn classifications_agree_on_a_smooth_field_at_a_fine_step() {
     use crate::transfer::Classification;
-    let spec = tf(TfSpace::Normalized, vec![(0.0, 0.0), (1.0, 0.3)], vec![(0.0, [1.0, 0.0, 0.0]), (1.0, [0.0, 0.0, 1.0])], 1.0);
-    let render = RenderSpec { step: 0.25, early_termination: 1.0, ..Default::default() };
+    let spec = tf(
+        TfSpace::Normalized,
+        vec![(0.0, 0.0), (1.0, 0.3)],
+        vec![(0.0, [1.0, 0.0, 0.0]), (1.0, [0.0, 0.0, 1.0])],
+        1.0,
+    );
+    let render = RenderSpec {
+        step: 0.25,
+        early_termination: 1.0,
+        ..Default::default()
+    };
     let base = scene("sphere", 33, spec, render, 32);
     let post = renderer(&base, 2).render(None).image;
     for classification in [Classification::Pre, Classification::Preintegrated] {
@@ -236,15 +379,177 @@ fn reconstruction_filters_rank_against_the_analytic_signal() {
     s.image.width = 128;
     s.image.height = 128;
     let r = renderer(&s, 2);
-    let reference = r.render_field(&AnalyticField::new(Generator::MarschnerLobb, [41; 3])).image;
+    let reference = r
+        .render_field(&AnalyticField::new(Generator::MarschnerLobb, [41; 3]))
+        .image;
     let mut db = std::collections::HashMap::new();
-    for f in [Interpolation::Trilinear, Interpolation::CatmullRom, Interpolation::Tricubic, Interpolation::Bspline] {
+    for f in [
+        Interpolation::Trilinear,
+        Interpolation::CatmullRom,
+        Interpolation::Tricubic,
+        Interpolation::Bspline,
+    ] {
         let mut s2 = s.clone();
         s2.render.interpolation = f;
         db.insert(f, psnr(&renderer(&s2, 2).render(None).image, &reference));
     }
-    let (tri, cr, pre, bs) = (db[&Interpolation::Trilinear], db[&Interpolation::CatmullRom], db[&Interpolation::Tricubic], db[&Interpolation::Bspline]);
-    assert!(pre > cr && cr > tri && tri > bs, "prefiltered {pre:.1} > Catmull-Rom {cr:.1} > trilinear {tri:.1} > B-spline {bs:.1} dB");
-    assert!(pre - tri > 2.0, "the prefiltered B-spline gains over trilinear: {pre:.1} vs {tri:.1} dB");
+    let (tri, cr, pre, bs) = (
+        db[&Interpolation::Trilinear],
+        db[&Interpolation::CatmullRom],
+        db[&Interpolation::Tricubic],
+        db[&Interpolation::Bspline],
+    );
+    assert!(
+        pre > cr && cr > tri && tri > bs,
+        "prefiltered {pre:.1} > Catmull-Rom {cr:.1} > trilinear {tri:.1} > B-spline {bs:.1} dB"
+    );
+    assert!(
+        pre - tri > 2.0,
+        "the prefiltered B-spline gains over trilinear: {pre:.1} vs {tri:.1} dB"
+    );
     let _ = VoxelType::F32;
+}
+
+#[test]
+fn gradient_opacity_hides_homogeneous_regions() {
+    // A box is constant inside: |∇f| = 0 there, so [Lev88] modulation with factor 0 at zero
+    // gradient makes its interior transparent while an unmodulated box is opaque.
+    let mut spec = tf(TfSpace::Data, vec![(0.0, 0.5)], vec![(0.0, [1.0; 3])], 1.0);
+    let render = RenderSpec {
+        step: 0.5,
+        ..Default::default()
+    };
+    let mut s = scene("box", 17, spec.clone(), render.clone(), 9);
+    along_x(&mut s);
+    let plain = centre(&renderer(&s, 1), &renderer(&s, 1).render(None).image).w;
+    assert!(plain > 0.99, "{plain}");
+    spec.gradient_opacity = Some(vec![(0.0, 0.0), (0.01, 1.0)]);
+    let mut s = scene("box", 17, spec.clone(), render.clone(), 9);
+    along_x(&mut s);
+    let r = renderer(&s, 1);
+    let modulated = centre(&r, &r.render(None).image).w;
+    assert!(modulated < 1e-6, "{modulated}");
+    // On a ramp the gradient is 1/(n−1) of the range per voxel everywhere: factor 1 above
+    // 0.01, so the modulated ramp matches the unmodulated one.
+    let ramp_tf = |g: Option<Vec<(f64, f64)>>| TransferFunctionSpec {
+        gradient_opacity: g,
+        ..tf(
+            TfSpace::Normalized,
+            vec![(0.0, 0.2)],
+            vec![(0.0, [1.0; 3])],
+            1.0,
+        )
+    };
+    let a = renderer(&scene("ramp", 33, ramp_tf(None), render.clone(), 16), 1)
+        .render(None)
+        .image;
+    let b = renderer(
+        &scene(
+            "ramp",
+            33,
+            ramp_tf(Some(vec![(0.0, 0.0), (0.01, 1.0)])),
+            render,
+            16,
+        ),
+        1,
+    )
+    .render(None)
+    .image;
+    assert!(max_diff(&a, &b) < 1e-5);
+}
+
+#[test]
+fn a_directional_light_lights_the_side_it_faces() {
+    use crate::shade::LightKind;
+    // The sphere seen from +x: a light from +y brightens the image's +y half (its right, with
+    // up = z and the eye on +x looking at −x, +y points to the image's right).
+    let mut render = RenderSpec {
+        mode: Mode::Isosurface,
+        iso_value: Some(0.5),
+        ..Default::default()
+    };
+    render.shading = crate::scene::ShadingSpec {
+        enabled: true,
+        ambient: 0.1,
+        diffuse: 0.9,
+        specular: 0.0,
+        light: LightKind::Directional,
+        light_direction: Some([0.0, 1.0, 0.0]),
+        ..Default::default()
+    };
+    let mut s = scene(
+        "sphere",
+        33,
+        tf(TfSpace::Data, vec![(0.0, 1.0)], vec![(0.0, [1.0; 3])], 1.0),
+        render,
+        32,
+    );
+    s.camera.direction = [1.0, 0.0, 0.0];
+    let r = renderer(&s, 1);
+    let img = r.render(None).image;
+    let right = r.camera().right;
+    assert!(right.y.abs() > 0.99, "image right is ±y: {right}");
+    let (mut lit_pos, mut lit_neg) = (0.0, 0.0);
+    for y in 0..32 {
+        for x in 0..32 {
+            let p = img.pixels[y * 32 + x];
+            if x >= 16 {
+                lit_pos += p.x
+            } else {
+                lit_neg += p.x
+            }
+        }
+    }
+    let (toward, away) = if right.y > 0.0 {
+        (lit_pos, lit_neg)
+    } else {
+        (lit_neg, lit_pos)
+    };
+    assert!(toward > 2.0 * away, "lit side {toward} vs dark side {away}");
+}
+
+#[test]
+fn preintegration_removes_slab_artifacts_at_coarse_steps() {
+    use crate::transfer::Classification;
+    // A thin opacity spike in the transfer function: a coarse post-classified step misses it
+    // between samples; pre-integration integrates across it and stays near the fine image.
+    let spec = tf(
+        TfSpace::Normalized,
+        vec![(0.0, 0.0), (0.48, 0.0), (0.5, 0.8), (0.52, 0.0)],
+        vec![(0.0, [1.0, 0.8, 0.6])],
+        1.0,
+    );
+    let fine = scene(
+        "sphere",
+        33,
+        spec.clone(),
+        RenderSpec {
+            step: 0.05,
+            early_termination: 1.0,
+            ..Default::default()
+        },
+        40,
+    );
+    let reference = renderer(&fine, 2).render(None).image;
+    let coarse = |classification| {
+        let s = scene(
+            "sphere",
+            33,
+            spec.clone(),
+            RenderSpec {
+                step: 2.0,
+                early_termination: 1.0,
+                classification,
+                ..Default::default()
+            },
+            40,
+        );
+        renderer(&s, 2).render(None).image
+    };
+    let post = psnr(&coarse(Classification::Post), &reference);
+    let pre = psnr(&coarse(Classification::Preintegrated), &reference);
+    assert!(
+        pre > post + 6.0,
+        "pre-integrated {pre:.1} dB vs post {post:.1} dB against the fine render"
+    );
 }

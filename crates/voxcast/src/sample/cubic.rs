@@ -42,7 +42,12 @@ impl CubicKernel for BSplineKernel {
         let t2 = t * t;
         let t3 = t2 * t;
         const SIXTH: f32 = 1.0 / 6.0;
-        [s * s * s * SIXTH, (3.0 * t3 - 6.0 * t2 + 4.0) * SIXTH, (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) * SIXTH, t3 * SIXTH]
+        [
+            s * s * s * SIXTH,
+            (3.0 * t3 - 6.0 * t2 + 4.0) * SIXTH,
+            (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) * SIXTH,
+            t3 * SIXTH,
+        ]
     }
 }
 
@@ -56,9 +61,20 @@ pub struct Cubic<'a, T: Voxel, K: CubicKernel> {
 impl<'a, T: Voxel, K: CubicKernel> Cubic<'a, T, K> {
     /// A cubic field over `data` (x fastest). Every axis needs at least two points.
     pub fn new(data: &'a [T], dims: [usize; 3]) -> Self {
-        assert_eq!(data.len(), dims[0] * dims[1] * dims[2], "voxel count does not match dims");
-        assert!(dims.iter().all(|&n| n >= 2), "cubic filters need two grid points per axis");
-        Cubic { data, dims, kernel: PhantomData }
+        assert_eq!(
+            data.len(),
+            dims[0] * dims[1] * dims[2],
+            "voxel count does not match dims"
+        );
+        assert!(
+            dims.iter().all(|&n| n >= 2),
+            "cubic filters need two grid points per axis"
+        );
+        Cubic {
+            data,
+            dims,
+            kernel: PhantomData,
+        }
     }
 
     /// Per axis: the four (mirrored) offsets of the neighbourhood, scaled by the axis stride,
@@ -134,6 +150,11 @@ impl<T: Voxel, K: CubicKernel> Field for Cubic<'_, T, K> {
         }
         // Cubic weights go negative: keep opacity in [0, 1] and colour within opacity.
         let a = sum.w.clamp(0.0, 1.0);
-        Vec4::new(sum.x.clamp(0.0, a), sum.y.clamp(0.0, a), sum.z.clamp(0.0, a), a)
+        Vec4::new(
+            sum.x.clamp(0.0, a),
+            sum.y.clamp(0.0, a),
+            sum.z.clamp(0.0, a),
+            a,
+        )
     }
 }

@@ -35,8 +35,13 @@ pub enum Interpolation {
 
 impl Interpolation {
     /// Every filter, in the order of the docs.
-    pub const ALL: [Interpolation; 5] =
-        [Interpolation::Nearest, Interpolation::Trilinear, Interpolation::Tricubic, Interpolation::CatmullRom, Interpolation::Bspline];
+    pub const ALL: [Interpolation; 5] = [
+        Interpolation::Nearest,
+        Interpolation::Trilinear,
+        Interpolation::Tricubic,
+        Interpolation::CatmullRom,
+        Interpolation::Bspline,
+    ];
 
     /// The scene name of the filter.
     pub fn name(self) -> &'static str {
@@ -132,7 +137,12 @@ pub fn clamp_fast(x: f32, lo: f32, hi: f32) -> f32 {
     {
         use std::arch::x86_64::*;
         // SAFETY: SSE is part of x86_64; _mm_max_ss(x, lo) returns lo when x is NaN.
-        unsafe { _mm_cvtss_f32(_mm_min_ss(_mm_max_ss(_mm_set_ss(x), _mm_set_ss(lo)), _mm_set_ss(hi))) }
+        unsafe {
+            _mm_cvtss_f32(_mm_min_ss(
+                _mm_max_ss(_mm_set_ss(x), _mm_set_ss(lo)),
+                _mm_set_ss(hi),
+            ))
+        }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {

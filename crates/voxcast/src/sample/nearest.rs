@@ -15,7 +15,11 @@ impl<'a, T: Voxel> Nearest<'a, T> {
     /// A nearest-neighbour field over `data` (x fastest); `data.len()` must equal the product
     /// of `dims`.
     pub fn new(data: &'a [T], dims: [usize; 3]) -> Self {
-        assert_eq!(data.len(), dims[0] * dims[1] * dims[2], "voxel count does not match dims");
+        assert_eq!(
+            data.len(),
+            dims[0] * dims[1] * dims[2],
+            "voxel count does not match dims"
+        );
         Nearest { data, dims }
     }
 

@@ -30,12 +30,22 @@ fn positions(lo: f32, hi: [f32; 3], n: usize) -> Vec<Vec3A> {
         s ^= s << 17;
         (s >> 40) as f32 / (1u64 << 24) as f32
     };
-    (0..n).map(|_| Vec3A::new(lo + next() * (hi[0] - lo), lo + next() * (hi[1] - lo), lo + next() * (hi[2] - lo))).collect()
+    (0..n)
+        .map(|_| {
+            Vec3A::new(
+                lo + next() * (hi[0] - lo),
+                lo + next() * (hi[1] - lo),
+                lo + next() * (hi[2] - lo),
+            )
+        })
+        .collect()
 }
 
 fn noise(dims: [usize; 3]) -> Vec<f32> {
     let n = dims.iter().product::<usize>();
-    (0..n).map(|i| ((i as f32 * 12.9898).sin() * 43758.547).fract()).collect()
+    (0..n)
+        .map(|i| ((i as f32 * 12.9898).sin() * 43758.547).fract())
+        .collect()
 }
 
 #[test]
@@ -43,7 +53,12 @@ fn trilinear_reproduces_a_linear_field_exactly() {
     let v = linear(DIMS);
     let f = Trilinear::new(&v, DIMS);
     for p in positions(0.0, [6.0, 5.0, 4.0], 2000) {
-        assert!((f.value(p) - lin_at(p)).abs() < 1e-4, "at {p}: {} vs {}", f.value(p), lin_at(p));
+        assert!(
+            (f.value(p) - lin_at(p)).abs() < 1e-4,
+            "at {p}: {} vs {}",
+            f.value(p),
+            lin_at(p)
+        );
     }
 }
 
@@ -61,14 +76,22 @@ fn check_interpolates_grid_and_linear<F: Field>(f: &F, values: &[f32], linear_fi
             for i in 0..DIMS[0] {
                 let want = values[i + DIMS[0] * (j + DIMS[1] * k)];
                 let got = f.value(Vec3A::new(i as f32, j as f32, k as f32));
-                assert!((got - want).abs() < 1e-4, "grid point ({i},{j},{k}): {got} vs {want}");
+                assert!(
+                    (got - want).abs() < 1e-4,
+                    "grid point ({i},{j},{k}): {got} vs {want}"
+                );
             }
         }
     }
     if linear_field {
         // Mirrored borders bend a linear field in the outermost cell: check the interior.
         for p in positions(1.0, [5.0, 4.0, 3.0], 2000) {
-            assert!((f.value(p) - lin_at(p)).abs() < 2e-4, "at {p}: {} vs {}", f.value(p), lin_at(p));
+            assert!(
+                (f.value(p) - lin_at(p)).abs() < 2e-4,
+                "at {p}: {} vs {}",
+                f.value(p),
+                lin_at(p)
+            );
         }
     }
 }
@@ -93,7 +116,12 @@ fn prefiltered_bspline_interpolates_and_reproduces_linear_fields() {
     let c = prefilter_bspline(&l, dims);
     let f = Cubic::<f32, BSplineKernel>::new(&c, dims);
     for p in positions(8.0, [15.0; 3], 2000) {
-        assert!((f.value(p) - lin_at(p)).abs() < 5e-4, "at {p}: {} vs {}", f.value(p), lin_at(p));
+        assert!(
+            (f.value(p) - lin_at(p)).abs() < 5e-4,
+            "at {p}: {} vs {}",
+            f.value(p),
+            lin_at(p)
+        );
     }
 }
 
@@ -120,7 +148,9 @@ fn prefilter_agrees_with_a_direct_solve() {
     // Interpolation condition with mirror borders: s[k] = (c[k−1] + 4 c[k] + c[k+1]) / 6,
     // c[−1] = c[1], c[n] = c[n − 2]. Solve it densely (Gaussian elimination) and compare.
     for n in [2usize, 3, 5, 17, 40] {
-        let s: Vec<f64> = (0..n).map(|k| ((k as f64) * 1.7).sin() + 0.1 * k as f64).collect();
+        let s: Vec<f64> = (0..n)
+            .map(|k| ((k as f64) * 1.7).sin() + 0.1 * k as f64)
+            .collect();
         let mut a = vec![vec![0f64; n + 1]; n];
         for k in 0..n {
             let mirror = |m: isize| -> usize {
@@ -134,7 +164,9 @@ fn prefilter_agrees_with_a_direct_solve() {
             a[k][n] = s[k];
         }
         for col in 0..n {
-            let piv = (col..n).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs())).unwrap();
+            let piv = (col..n)
+                .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
+                .unwrap();
             a.swap(col, piv);
             for r in 0..n {
                 if r != col {
@@ -149,7 +181,12 @@ fn prefilter_agrees_with_a_direct_solve() {
         let mut c = s.clone();
         prefilter_line(&mut c);
         for k in 0..n {
-            assert!((c[k] - direct[k]).abs() < 1e-9, "n={n} k={k}: {} vs {}", c[k], direct[k]);
+            assert!(
+                (c[k] - direct[k]).abs() < 1e-9,
+                "n={n} k={k}: {} vs {}",
+                c[k],
+                direct[k]
+            );
         }
     }
 }
@@ -163,7 +200,10 @@ fn central_difference_gradient_of_a_ramp_is_exact() {
     for p in positions(1.0, [5.0, 4.0, 3.0], 500) {
         let g = f.gradient(p, inv);
         let want = Vec3A::new(0.5, -1.25, 2.0) / spacing;
-        assert!((g - want).abs().max_element() < 1e-4, "at {p}: {g} vs {want}");
+        assert!(
+            (g - want).abs().max_element() < 1e-4,
+            "at {p}: {g} vs {want}"
+        );
     }
 }
 

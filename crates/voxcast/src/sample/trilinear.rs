@@ -17,16 +17,32 @@ pub struct Trilinear<'a, T: Voxel> {
 impl<'a, T: Voxel> Trilinear<'a, T> {
     /// A trilinear field over `data` (x fastest). Every axis needs at least two points.
     pub fn new(data: &'a [T], dims: [usize; 3]) -> Self {
-        assert_eq!(data.len(), dims[0] * dims[1] * dims[2], "voxel count does not match dims");
-        assert!(dims.iter().all(|&n| n >= 2), "trilinear needs two grid points per axis");
-        Trilinear { data, dims, stride_y: dims[0], stride_z: dims[0] * dims[1], limit: cell_limit(dims) }
+        assert_eq!(
+            data.len(),
+            dims[0] * dims[1] * dims[2],
+            "voxel count does not match dims"
+        );
+        assert!(
+            dims.iter().all(|&n| n >= 2),
+            "trilinear needs two grid points per axis"
+        );
+        Trilinear {
+            data,
+            dims,
+            stride_y: dims[0],
+            stride_z: dims[0] * dims[1],
+            limit: cell_limit(dims),
+        }
     }
 
     /// Base index of the cell and the fractions within it.
     #[inline(always)]
     fn locate(&self, p: Vec3A) -> (usize, Vec3A) {
         let ([i, j, k], f) = cells(p, self.limit);
-        (i as usize + self.stride_y * j as usize + self.stride_z * k as usize, f)
+        (
+            i as usize + self.stride_y * j as usize + self.stride_z * k as usize,
+            f,
+        )
     }
 
     /// The eight corner values of the cell at `base`.
@@ -39,7 +55,16 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
         unsafe {
             let d = self.data;
             let g = |o: usize| d.get_unchecked(base + o).to_f32();
-            [g(0), g(1), g(sy), g(sy + 1), g(sz), g(sz + 1), g(sz + sy), g(sz + sy + 1)]
+            [
+                g(0),
+                g(1),
+                g(sy),
+                g(sy + 1),
+                g(sz),
+                g(sz + 1),
+                g(sz + sy),
+                g(sz + sy + 1),
+            ]
         }
     }
 }

@@ -28,7 +28,11 @@ impl Lut {
     pub fn new(tf: &TransferFunction, range: ValueRange, ratio: f32) -> Lut {
         let span = range.max - range.min;
         let n = ENTRIES;
-        let step = if span > 0.0 { span / (n - 1) as f64 } else { 1.0 };
+        let step = if span > 0.0 {
+            span / (n - 1) as f64
+        } else {
+            1.0
+        };
         let table = (0..n)
             .map(|i| {
                 let v = range.min + i as f64 * step;
@@ -37,7 +41,12 @@ impl Lut {
                 Vec4::new(c[0] as f32 * a, c[1] as f32 * a, c[2] as f32 * a, a)
             })
             .collect();
-        Lut { table, lo: range.min as f32, scale: (1.0 / step) as f32, last: (n - 1) as f32 }
+        Lut {
+            table,
+            lo: range.min as f32,
+            scale: (1.0 / step) as f32,
+            last: (n - 1) as f32,
+        }
     }
 
     /// The opacity-weighted colour at data value `v` (NaN reads as the range's minimum).

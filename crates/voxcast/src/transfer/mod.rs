@@ -87,16 +87,25 @@ impl TransferFunction {
     pub fn validate(&self) -> Result<()> {
         let key = "transfer_function";
         if self.opacity.is_empty() {
-            return Err(Error::invalid(format!("{key}.opacity"), "is empty: give at least one (position, opacity) point"));
+            return Err(Error::invalid(
+                format!("{key}.opacity"),
+                "is empty: give at least one (position, opacity) point",
+            ));
         }
         if self.color.is_empty() {
-            return Err(Error::invalid(format!("{key}.color"), "is empty: give at least one (position, [r, g, b]) point"));
+            return Err(Error::invalid(
+                format!("{key}.color"),
+                "is empty: give at least one (position, [r, g, b]) point",
+            ));
         }
         let check_positions = |name: &str, pos: &mut dyn Iterator<Item = f64>| -> Result<()> {
             let mut last = f64::NEG_INFINITY;
             for (i, p) in pos.enumerate() {
                 if !p.is_finite() {
-                    return Err(Error::invalid(format!("{key}.{name}[{i}]"), format!("position {p} is not finite")));
+                    return Err(Error::invalid(
+                        format!("{key}.{name}[{i}]"),
+                        format!("position {p} is not finite"),
+                    ));
                 }
                 if p < last {
                     return Err(Error::invalid(format!("{key}.{name}[{i}]"), format!("position {p} is before the previous one ({last}): points must be sorted")));
@@ -109,24 +118,43 @@ impl TransferFunction {
         check_positions("color", &mut self.color.iter().map(|p| p.0))?;
         for (i, &(_, a)) in self.opacity.iter().enumerate() {
             if !(0.0..=1.0).contains(&a) {
-                return Err(Error::invalid(format!("{key}.opacity[{i}]"), format!("opacity {a} is outside [0, 1]")));
+                return Err(Error::invalid(
+                    format!("{key}.opacity[{i}]"),
+                    format!("opacity {a} is outside [0, 1]"),
+                ));
             }
         }
         for (i, (_, c)) in self.color.iter().enumerate() {
             if c.iter().any(|v| !(0.0..=1.0).contains(v)) {
-                return Err(Error::invalid(format!("{key}.color[{i}]"), format!("colour {c:?} has a component outside [0, 1]")));
+                return Err(Error::invalid(
+                    format!("{key}.color[{i}]"),
+                    format!("colour {c:?} has a component outside [0, 1]"),
+                ));
             }
         }
         if !(self.unit_distance.is_finite() && self.unit_distance > 0.0) {
-            return Err(Error::invalid(format!("{key}.unit_distance"), format!("must be positive, got {}", self.unit_distance)));
+            return Err(Error::invalid(
+                format!("{key}.unit_distance"),
+                format!("must be positive, got {}", self.unit_distance),
+            ));
         }
         if let Some(g) = &self.gradient_opacity {
             if g.is_empty() {
-                return Err(Error::invalid(format!("{key}.gradient_opacity"), "is empty: omit it or give points"));
+                return Err(Error::invalid(
+                    format!("{key}.gradient_opacity"),
+                    "is empty: omit it or give points",
+                ));
             }
             check_positions("gradient_opacity", &mut g.iter().map(|p| p.0))?;
-            if let Some((i, _)) = g.iter().enumerate().find(|(_, p)| !(p.1.is_finite() && p.1 >= 0.0)) {
-                return Err(Error::invalid(format!("{key}.gradient_opacity[{i}]"), "factor must be finite and ≥ 0"));
+            if let Some((i, _)) = g
+                .iter()
+                .enumerate()
+                .find(|(_, p)| !(p.1.is_finite() && p.1 >= 0.0))
+            {
+                return Err(Error::invalid(
+                    format!("{key}.gradient_opacity[{i}]"),
+                    "factor must be finite and ≥ 0",
+                ));
             }
         }
         Ok(())

@@ -4,11 +4,26 @@ use super::{TfSpace, TransferFunction};
 
 /// The preset names, with what each is for.
 pub const PRESETS: [(&str, &str); 5] = [
-    ("grayscale", "linear grey ramp over the data range, opacity rising with value"),
-    ("ct-bone", "CT in Hounsfield units: bone and contrast-filled vessels, soft tissue hidden"),
-    ("ct-soft-tissue", "CT in Hounsfield units: translucent skin and muscle, opaque bone"),
-    ("mr-brain", "T1 MRI: faint skin, grey and white matter in warm tones"),
-    ("marschner-lobb", "the Marschner–Lobb benchmark's shells (normalized)"),
+    (
+        "grayscale",
+        "linear grey ramp over the data range, opacity rising with value",
+    ),
+    (
+        "ct-bone",
+        "CT in Hounsfield units: bone and contrast-filled vessels, soft tissue hidden",
+    ),
+    (
+        "ct-soft-tissue",
+        "CT in Hounsfield units: translucent skin and muscle, opaque bone",
+    ),
+    (
+        "mr-brain",
+        "T1 MRI: faint skin, grey and white matter in warm tones",
+    ),
+    (
+        "marschner-lobb",
+        "the Marschner–Lobb benchmark's shells (normalized)",
+    ),
 ];
 
 /// The preset called `name`, or `None`.
@@ -21,10 +36,21 @@ pub fn preset(name: &str) -> Option<TransferFunction> {
         gradient_opacity: None,
     };
     Some(match name {
-        "grayscale" => tf(TfSpace::Normalized, &[(0.0, 0.0), (1.0, 0.2)], &[(0.0, [0.0; 3]), (1.0, [1.0; 3])]),
+        "grayscale" => tf(
+            TfSpace::Normalized,
+            &[(0.0, 0.0), (1.0, 0.2)],
+            &[(0.0, [0.0; 3]), (1.0, [1.0; 3])],
+        ),
         "ct-bone" => tf(
             TfSpace::Data,
-            &[(-1024.0, 0.0), (120.0, 0.0), (250.0, 0.08), (450.0, 0.45), (1200.0, 0.8), (3000.0, 0.9)],
+            &[
+                (-1024.0, 0.0),
+                (120.0, 0.0),
+                (250.0, 0.08),
+                (450.0, 0.45),
+                (1200.0, 0.8),
+                (3000.0, 0.9),
+            ],
             &[
                 (-1024.0, [0.0, 0.0, 0.0]),
                 (120.0, [0.55, 0.2, 0.15]),
@@ -36,7 +62,15 @@ pub fn preset(name: &str) -> Option<TransferFunction> {
         ),
         "ct-soft-tissue" => tf(
             TfSpace::Data,
-            &[(-1024.0, 0.0), (-500.0, 0.0), (-100.0, 0.01), (40.0, 0.03), (150.0, 0.03), (300.0, 0.4), (1500.0, 0.9)],
+            &[
+                (-1024.0, 0.0),
+                (-500.0, 0.0),
+                (-100.0, 0.01),
+                (40.0, 0.03),
+                (150.0, 0.03),
+                (300.0, 0.4),
+                (1500.0, 0.9),
+            ],
             &[
                 (-1024.0, [0.0, 0.0, 0.0]),
                 (-500.0, [0.55, 0.25, 0.15]),
@@ -49,12 +83,32 @@ pub fn preset(name: &str) -> Option<TransferFunction> {
         ),
         "mr-brain" => tf(
             TfSpace::Normalized,
-            &[(0.0, 0.0), (0.12, 0.0), (0.25, 0.02), (0.45, 0.05), (0.7, 0.25), (1.0, 0.6)],
-            &[(0.0, [0.0, 0.0, 0.0]), (0.25, [0.6, 0.35, 0.3]), (0.45, [0.85, 0.6, 0.5]), (0.7, [1.0, 0.9, 0.8]), (1.0, [1.0, 1.0, 1.0])],
+            &[
+                (0.0, 0.0),
+                (0.12, 0.0),
+                (0.25, 0.02),
+                (0.45, 0.05),
+                (0.7, 0.25),
+                (1.0, 0.6),
+            ],
+            &[
+                (0.0, [0.0, 0.0, 0.0]),
+                (0.25, [0.6, 0.35, 0.3]),
+                (0.45, [0.85, 0.6, 0.5]),
+                (0.7, [1.0, 0.9, 0.8]),
+                (1.0, [1.0, 1.0, 1.0]),
+            ],
         ),
         "marschner-lobb" => tf(
             TfSpace::Normalized,
-            &[(0.0, 0.0), (0.4, 0.0), (0.5, 0.25), (0.6, 0.0), (0.8, 0.0), (1.0, 0.02)],
+            &[
+                (0.0, 0.0),
+                (0.4, 0.0),
+                (0.5, 0.25),
+                (0.6, 0.0),
+                (0.8, 0.0),
+                (1.0, 0.02),
+            ],
             &[
                 (0.0, [0.0, 0.0, 0.0]),
                 (0.4, [0.1, 0.3, 1.0]),

@@ -10,7 +10,10 @@ fn ramp_tf() -> TransferFunction {
     }
 }
 
-const RANGE: ValueRange = ValueRange { min: 10.0, max: 20.0 };
+const RANGE: ValueRange = ValueRange {
+    min: 10.0,
+    max: 20.0,
+};
 
 #[test]
 fn piecewise_linear_evaluation_and_clamping() {
@@ -54,10 +57,18 @@ fn lut_error_is_at_most_half_an_entry() {
 fn validation_names_the_key() {
     let mut tf = ramp_tf();
     tf.opacity.clear();
-    assert!(tf.validate().unwrap_err().to_string().contains("transfer_function.opacity"));
+    assert!(tf
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("transfer_function.opacity"));
     let mut tf = ramp_tf();
     tf.color[1].0 = -1.0;
-    assert!(tf.validate().unwrap_err().to_string().contains("transfer_function.color[1]"));
+    assert!(tf
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("transfer_function.color[1]"));
     let mut tf = ramp_tf();
     tf.opacity[0].1 = f64::NAN;
     assert!(tf.validate().is_err());
