@@ -375,3 +375,20 @@ fn write_fuzz_seeds() {
         }
     }
 }
+
+#[test]
+fn mutations_dicom() {
+    let s = common::DicomSlice {
+        series: "1.2.3",
+        iop: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+        ipp: [0.0, 0.0, 0.0],
+        spacing: [1.0, 1.0],
+        rows: 4,
+        cols: 5,
+        instance: 1,
+        pixels: (0..20).collect(),
+    };
+    let b = common::dicom_slice(&s);
+    let (_, err) = run("slice.dcm", &b, 500, 4, Duration::from_secs(2));
+    assert!(err > 0);
+}

@@ -352,3 +352,131 @@ pub fn all() -> Vec<(String, Vec<u8>)> {
     }
     v
 }
+
+/// One DICOM slice (explicit VR little endian CT): uint16 pixels `pixels` (cols × rows, x
+/// fastest), RescaleIntercept −1024, SliceThickness 5 (deliberately not the spacing).
+pub struct DicomSlice<'a> {
+    pub series: &'a str,
+    pub iop: [f64; 6],
+    pub ipp: [f64; 3],
+    pub spacing: [f64; 2],
+    pub rows: u16,
+    pub cols: u16,
+    pub instance: i32,
+    pub pixels: Vec<u16>,
+}
+
+pub fn dicom_slice(s: &DicomSlice) -> Vec<u8> {
+    use dicom_core::{DataElement, PrimitiveValue, VR};
+    use dicom_dictionary_std::tags;
+    let ds = |v: &[f64]| {
+        PrimitiveValue::from(
+            v.iter()
+                .map(|x| format!("{x}"))
+                .collect::<Vec<_>>()
+                .join("\\"),
+        )
+    };
+    let mut o = dicom_object::InMemDicomObject::new_empty();
+    let uid = format!("{}.{}", s.series, s.instance);
+    o.put(DataElement::new(
+        tags::SOP_CLASS_UID,
+        VR::UI,
+        PrimitiveValue::from("1.2.840.10008.5.1.4.1.1.2"),
+    ));
+    o.put(DataElement::new(
+        tags::SOP_INSTANCE_UID,
+        VR::UI,
+        PrimitiveValue::from(uid.as_str()),
+    ));
+    o.put(DataElement::new(
+        tags::MODALITY,
+        VR::CS,
+        PrimitiveValue::from("CT"),
+    ));
+    o.put(DataElement::new(
+        tags::SERIES_INSTANCE_UID,
+        VR::UI,
+        PrimitiveValue::from(s.series),
+    ));
+    o.put(DataElement::new(
+        tags::INSTANCE_NUMBER,
+        VR::IS,
+        PrimitiveValue::from(s.instance.to_string()),
+    ));
+    o.put(DataElement::new(
+        tags::IMAGE_POSITION_PATIENT,
+        VR::DS,
+        ds(&s.ipp),
+    ));
+    o.put(DataElement::new(
+        tags::IMAGE_ORIENTATION_PATIENT,
+        VR::DS,
+        ds(&s.iop),
+    ));
+    o.put(DataElement::new(tags::SLICE_THICKNESS, VR::DS, ds(&[5.0])));
+    o.put(DataElement::new(
+        tags::SAMPLES_PER_PIXEL,
+        VR::US,
+        PrimitiveValue::from(1u16),
+    ));
+    o.put(DataElement::new(
+        tags::PHOTOMETRIC_INTERPRETATION,
+        VR::CS,
+        PrimitiveValue::from("MONOCHROME2"),
+    ));
+    o.put(DataElement::new(
+        tags::ROWS,
+        VR::US,
+        PrimitiveValue::from(s.rows),
+    ));
+    o.put(DataElement::new(
+        tags::COLUMNS,
+        VR::US,
+        PrimitiveValue::from(s.cols),
+    ));
+    o.put(DataElement::new(
+        tags::PIXEL_SPACING,
+        VR::DS,
+        ds(&s.spacing),
+    ));
+    o.put(DataElement::new(
+        tags::BITS_ALLOCATED,
+        VR::US,
+        PrimitiveValue::from(16u16),
+    ));
+    o.put(DataElement::new(
+        tags::BITS_STORED,
+        VR::US,
+        PrimitiveValue::from(12u16),
+    ));
+    o.put(DataElement::new(
+        tags::HIGH_BIT,
+        VR::US,
+        PrimitiveValue::from(11u16),
+    ));
+    o.put(DataElement::new(
+        tags::PIXEL_REPRESENTATION,
+        VR::US,
+        PrimitiveValue::from(0u16),
+    ));
+    o.put(DataElement::new(
+        tags::RESCALE_INTERCEPT,
+        VR::DS,
+        ds(&[-1024.0]),
+    ));
+    o.put(DataElement::new(tags::RESCALE_SLOPE, VR::DS, ds(&[1.0])));
+    o.put(DataElement::new(
+        tags::PIXEL_DATA,
+        VR::OW,
+        PrimitiveValue::U16(s.pixels.clone().into()),
+    ));
+    let meta = dicom_object::meta::FileMetaTableBuilder::new()
+        .transfer_syntax("1.2.840.10008.1.2.1")
+        .media_storage_sop_class_uid("1.2.840.10008.5.1.4.1.1.2")
+        .media_storage_sop_instance_uid(uid.as_str());
+    let f = o.with_meta(meta).unwrap();
+    let mut out = Vec::new();
+    f.write_all(&mut out).unwrap();
+    out
+}

@@ -34,6 +34,8 @@ use crate::decode::{Buf, Endian, Scalar};
 use crate::geom;
 use crate::{Loaded, ReadOptions};
 
+mod scan;
+
 /// Allowed variation of the gaps between slice positions, relative to their mean.
 const GAP_TOLERANCE: f64 = 0.02;
 /// Files more than this are not searched for (a hostile tree).
@@ -96,6 +98,14 @@ fn in_group(
 }
 
 fn header(path: &Path) -> Result<Option<Header>> {
+    {
+        let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        // SAFETY: a read-only map, dropped before dicom-rs parses the file (voxcast never
+        // writes to its inputs)
+        if let Ok(m) = unsafe { memmap2::Mmap::map(&f) } {
+            scan::check(&m, path)?;
+        }
+    }
     let Ok(obj) = OpenFileOptions::new()
         .read_until(tags::PIXEL_DATA)
         .open_file(path)

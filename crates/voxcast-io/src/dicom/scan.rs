@@ -1,0 +1,135 @@
+//! A pre-flight walk over a DICOM file's elements that refuses any element claiming more bytes
+//! than the file has left. dicom-rs allocates a value's claimed length before reading it, so a
+//! 600-byte file whose lengths were corrupted could make it allocate gigabytes; this walk
+//! costs one pass over the element headers (values are skipped, not read).
+
+use std::path::Path;
+
+use voxcast::{Error, Result};
+
+/// VRs with a 2-byte reserved field and a 4-byte length in explicit VR.
+const LONG: [&[u8; 2]; 13] = [
+    b"OB", b"OD", b"OF", b"OL", b"OV", b"OW", b"SQ", b"SV", b"UC", b"UN", b"UR", b"UT", b"UV",
+];
+/// VRs with a 2-byte length.
+const SHORT: [&[u8; 2]; 21] = [
+    b"AE", b"AS", b"AT", b"CS", b"DA", b"DS", b"DT", b"FL", b"FD", b"IS", b"LO", b"LT", b"PN",
+    b"SH", b"SL", b"SS", b"ST", b"TM", b"UI", b"UL", b"US",
+];
+const UNDEFINED: u32 = 0xFFFF_FFFF;
+
+/// Walks the file meta group and the data set; `Err` names the element whose length lies.
+/// Files it cannot walk (no DICM magic, deflated data sets) are left to dicom-rs.
+pub(crate) fn check(b: &[u8], path: &Path) -> Result<()> {
+    let mut p = if b.len() >= 132 && &b[128..132] == b"DICM" {
+        132
+    } else if b.starts_with(b"DICM") {
+        4
+    } else {
+        return Ok(());
+    };
+    let u16le = |p: usize| u16::from_le_bytes([b[p], b[p + 1]]);
+    let u32le = |p: usize| u32::from_le_bytes([b[p], b[p + 1], b[p + 2], b[p + 3]]);
+    let lie = |tag: (u16, u16), len: u64, left: usize| {
+        Error::file(path, format!("DICOM element ({:04X},{:04X}) claims {len} bytes, only {left} follow (corrupt or hostile file)", tag.0, tag.1))
+    };
+    // file meta group: always explicit VR little endian
+    let mut ts = String::new();
+    while p + 8 <= b.len() && u16le(p) == 0x0002 {
+        let tag = (0x0002, u16le(p + 2));
+        let vr = [b[p + 4], b[p + 5]];
+        let (len, hdr) = if SHORT.contains(&&vr) {
+            (u16le(p + 6) as u64, 8)
+        } else if p + 12 <= b.len() {
+            (u32le(p + 8) as u64, 12)
+        } else {
+            break;
+        };
+        let start = p + hdr;
+        if len > b.len().saturating_sub(start) as u64 {
+            return Err(lie(tag, len, b.len().saturating_sub(start)));
+        }
+        if tag.1 == 0x0010 {
+            ts = String::from_utf8_lossy(&b[start..start + len as usize])
+                .trim_end_matches(['\0', ' '])
+                .to_string();
+        }
+        p = start + len as usize;
+    }
+    let (explicit, big) = match ts.as_str() {
+        "1.2.840.10008.1.2" => (false, false),
+        "1.2.840.10008.1.2.2" => (true, true),
+        "1.2.840.10008.1.2.1.99" => return Ok(()), // deflated: the lengths are inside the stream
+        _ => (true, false),
+    };
+    let r16 = |p: usize| {
+        if big {
+            u16::from_be_bytes([b[p], b[p + 1]])
+        } else {
+            u16le(p)
+        }
+    };
+    let r32 = |p: usize| {
+        if big {
+            u32::from_be_bytes([b[p], b[p + 1], b[p + 2], b[p + 3]])
+        } else {
+            u32le(p)
+        }
+    };
+    let mut fragments = false; // inside encapsulated pixel data: items hold bytes, not elements
+    while p + 8 <= b.len() {
+        let tag = (r16(p), r16(p + 2));
+        if tag.0 == 0xFFFE {
+            let len = r32(p + 4);
+            p += 8;
+            match tag.1 {
+                0xE000 if fragments && len != UNDEFINED => {
+                    if len as usize > b.len() - p {
+                        return Err(lie(tag, len as u64, b.len() - p));
+                    }
+                    p += len as usize;
+                }
+                0xE0DD => fragments = false,
+                _ => {} // an item of a sequence: its elements follow
+            }
+            continue;
+        }
+        let (vr, len, hdr) = if explicit {
+            let vr = [b[p + 4], b[p + 5]];
+            if SHORT.contains(&&vr) {
+                (Some(vr), r16(p + 6) as u32, 8)
+            } else if p + 12 <= b.len() {
+                // long VRs, and unknown ones, which dicom-rs also reads with a 4-byte length
+                (Some(vr), r32(p + 8), 12)
+            } else {
+                return Err(lie(tag, 0, b.len() - p));
+            }
+        } else {
+            (None, r32(p + 4), 8)
+        };
+        p += hdr;
+        if len == UNDEFINED {
+            let is_seq = vr.map_or(tag != (0x7FE0, 0x0010), |v| &v == b"SQ");
+            if vr.is_some_and(|v| &v == b"UN") {
+                return Ok(()); // an implicit-VR sequence inside explicit data: stop walking
+            }
+            if !is_seq {
+                fragments = true;
+            }
+            continue;
+        }
+        if vr.is_some_and(|v| &v == b"SQ") {
+            continue; // a defined-length sequence: walk into its items
+        }
+        if vr.is_some_and(|v| !LONG.contains(&&v) && !SHORT.contains(&&v))
+            && len as usize > b.len() - p
+        {
+            return Err(lie(tag, len as u64, b.len() - p));
+        }
+        if len as usize > b.len() - p {
+            return Err(lie(tag, len as u64, b.len() - p));
+        }
+        p += len as usize;
+    }
+    Ok(())
+}
