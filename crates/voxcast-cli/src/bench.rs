@@ -58,6 +58,8 @@ struct Report {
     msamples_per_s: f64,
     volume_bytes: usize,
     extra_bytes: usize,
+    acceleration: Vec<&'static str>,
+    occupancy_fill: Option<f64>,
     effective_scene: serde_json::Value,
 }
 
@@ -123,6 +125,8 @@ pub fn run(args: Args) -> Result<()> {
         msamples_per_s: msamples,
         volume_bytes: renderer.volume().bytes(),
         extra_bytes: renderer.extra_bytes(),
+        acceleration: scene.render.acceleration.names(),
+        occupancy_fill: renderer.occupancy_fill(),
         effective_scene: serde_json::to_value(&scene)?,
     };
     if let Some(path) = &args.json {
@@ -131,8 +135,12 @@ pub fn run(args: Args) -> Result<()> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     println!(
-        "scene={name} size={}x{} threads={threads} samples_per_frame={} first_image_ms={first_image_ms:.1} (load {load_ms:.1}, prepare {prepare_ms:.1}) extra_bytes={}",
-        report.width, report.height, report.samples_per_frame, report.extra_bytes
+        "scene={name} size={}x{} threads={threads} accel={} samples_per_frame={} first_image_ms={first_image_ms:.1} (load {load_ms:.1}, prepare {prepare_ms:.1}) extra_bytes={}",
+        report.width,
+        report.height,
+        if report.acceleration.is_empty() { "none".to_string() } else { report.acceleration.join(",") },
+        report.samples_per_frame,
+        report.extra_bytes
     );
     println!(
         "voxcast median_ms={median:.1} min_ms={:.1} frames={} Msamples_per_s={msamples:.1}",

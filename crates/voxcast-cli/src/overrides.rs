@@ -69,6 +69,9 @@ pub struct Overrides {
     /// Composite over the background and write opaque RGB.
     #[arg(long)]
     pub opaque: bool,
+    /// Acceleration techniques: default | none | a list such as ess,ert.
+    #[arg(long, value_name = "LIST")]
+    pub accel: Option<String>,
 }
 
 /// Parses a scene-schema name (`"mip"`) into the engine's enum, naming the flag on error.
@@ -170,6 +173,9 @@ impl Overrides {
         }
         if self.opaque {
             scene.image.composite_background = true;
+        }
+        if let Some(a) = &self.accel {
+            scene.render.acceleration = voxcast::scene::Acceleration::parse(a).with_context(|| format!("--accel {a}"))?;
         }
         Ok(())
     }

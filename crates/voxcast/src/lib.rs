@@ -5,6 +5,7 @@
 //! driven per pixel by [`render`] with rays from [`camera`] over the stretches that
 //! [`interval`] hands out. [`scene`] is the one serializable value that describes a rendering.
 
+pub mod accel;
 pub mod camera;
 pub mod error;
 pub mod image;

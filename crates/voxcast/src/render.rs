@@ -8,6 +8,7 @@ use std::sync::Arc;
 use glam::{DVec3, Vec4};
 use rayon::prelude::*;
 
+use crate::accel::{Macrocells, Occupancy, SkipIntervals, Visibility};
 use crate::camera::{intersect_box, orbit, Camera};
 use crate::error::{Error, Result};
 use crate::image::Image;
@@ -84,6 +85,8 @@ pub struct Renderer {
     preintegrated: Option<PreIntegrated>,
     gradient_opacity: Option<GradientOpacity>,
     camera: Camera,
+    /// Empty-space skipping: block bounds (per volume) and occupancy (per transfer function).
+    skipping: Option<(Macrocells, Occupancy)>,
     pool: rayon::ThreadPool,
 }
 
@@ -124,7 +127,7 @@ impl Renderer {
         let tf = scene.transfer_function.resolve()?;
         let (lut, display_lut, preintegrated, gradient_opacity) = tables(scene, &volume, &tf);
         let camera = place_camera(scene, &volume)?;
-        Ok(Renderer {
+        let mut renderer = Renderer {
             volume,
             coefficients,
             scene: scene.clone(),
@@ -134,8 +137,37 @@ impl Renderer {
             preintegrated,
             gradient_opacity,
             camera,
+            skipping: None,
             pool,
-        })
+        };
+        renderer.skipping = renderer.build_skipping();
+        Ok(renderer)
+    }
+
+    /// Macrocells and occupancy when the scene asks for empty-space skipping and its mode
+    /// can use it (composite and isosurface; projections look at every value).
+    fn build_skipping(&self) -> Option<(Macrocells, Occupancy)> {
+        let r = &self.scene.render;
+        if !r.acceleration.ess || !matches!(r.mode, Mode::Composite | Mode::Isosurface) {
+            return None;
+        }
+        let dims = self.volume.grid().dims;
+        let cells = self.pool.install(|| match &self.coefficients {
+            Some(c) => Macrocells::build(c, dims, r.interpolation),
+            None => with_voxels!(self.volume.data(), |v| Macrocells::build(v, dims, r.interpolation)),
+        });
+        let visibility = match r.mode {
+            Mode::Isosurface => Visibility::Iso(self.integrator().iso_value),
+            _ => Visibility::Opacity(&self.lut),
+        };
+        let occupancy = self.pool.install(|| Occupancy::build(&cells, visibility));
+        Some((cells, occupancy))
+    }
+
+    /// Fraction of macrocells visible under the current classification (`None` without
+    /// skipping).
+    pub fn occupancy_fill(&self) -> Option<f64> {
+        self.skipping.as_ref().map(|(_, o)| o.fill())
     }
 
     /// The scene being rendered.
@@ -160,14 +192,21 @@ impl Renderer {
 
     /// Bytes held beyond the volume itself (prefilter coefficients, tables).
     pub fn extra_bytes(&self) -> usize {
-        self.coefficients.as_ref().map_or(0, |c| c.len() * 4)
+        self.skipping.as_ref().map_or(0, |(c, o)| c.bytes() + o.flags.len())
+            + self.coefficients.as_ref().map_or(0, |c| c.len() * 4)
             + (self.lut.len() + self.display_lut.len()) * 16
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
     }
 
     /// Renders one frame.
     pub fn render(&self, progress: Option<Progress>) -> Frame {
-        with_field!(self, |field| self.render_with(field, &WholeRay, progress))
+        match &self.skipping {
+            Some((_, occupancy)) => {
+                let skip = SkipIntervals { occupancy, margin: self.integrator().step };
+                with_field!(self, |field| self.render_with(field, &skip, progress))
+            }
+            None => with_field!(self, |field| self.render_with(field, &WholeRay, progress)),
+        }
     }
 
     /// The per-pixel ray input: entry, length, view and sample offset; `None` when the ray
@@ -226,7 +265,7 @@ impl Renderer {
             mode: r.mode,
             compositing: r.compositing,
             classification: r.classification,
-            termination: r.early_termination as f32,
+            termination: if r.acceleration.ert { r.early_termination as f32 } else { 1.0 },
             step: (r.step * h) as f32,
             lut: &self.lut,
             display_lut: &self.display_lut,

@@ -41,7 +41,7 @@ pub struct Scene {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VolumeSpec {
-    /// A generator name (`marschner-lobb`, `sphere`, `box`, `ramp`) or a file path (relative
+    /// A generator name (`marschner-lobb`, `sphere`, `blob`, `box`, `ramp`) or a file path (relative
     /// to the scene file, or inside the fetched data set when `fetch` is given).
     pub source: String,
     /// Synthetic only: grid points per axis (x, y, z).
@@ -297,6 +297,101 @@ pub struct RenderSpec {
     pub seed: u64,
     /// Isosurface refinement between samples.
     pub refinement: Refinement,
+    /// Which acceleration techniques are on (`"default"`, `"none"`, or a list).
+    pub acceleration: Acceleration,
+}
+
+/// The acceleration techniques a render uses (scene key `render.acceleration`, flag
+/// `--accel`). Written as `"default"`, `"none"`, a comma-separated string or a list of names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Acceleration {
+    /// `ert`: early ray termination at `render.early_termination` (lossless within 1 − threshold).
+    pub ert: bool,
+    /// `ess`: content-based empty-space skipping over macrocells with a 3D DDA (lossless).
+    pub ess: bool,
+}
+
+impl Acceleration {
+    /// The defaults: every lossless technique.
+    pub const DEFAULT: Acceleration = Acceleration { ert: true, ess: true };
+    /// The plain ray caster: no skipping, no termination.
+    pub const NONE: Acceleration = Acceleration { ert: false, ess: false };
+    /// Technique names, with what each does.
+    pub const TECHNIQUES: [(&'static str, &'static str); 2] =
+        [("ert", "early ray termination at render.early_termination"), ("ess", "empty-space skipping: macrocell occupancy walked by a 3D DDA")];
+
+    /// Parses `"default"`, `"none"` or names separated by commas (`"ess,ert"`).
+    pub fn parse(text: &str) -> Result<Acceleration> {
+        match text.trim() {
+            "default" => return Ok(Acceleration::DEFAULT),
+            "none" | "" => return Ok(Acceleration::NONE),
+            _ => {}
+        }
+        Acceleration::from_names(text.split(',').map(str::trim))
+    }
+
+    fn from_names<'a>(names: impl Iterator<Item = &'a str>) -> Result<Acceleration> {
+        let mut a = Acceleration::NONE;
+        for name in names {
+            match name {
+                "ert" => a.ert = true,
+                "ess" => a.ess = true,
+                "default" => {
+                    a.ert = true;
+                    a.ess = true;
+                }
+                other => {
+                    let known: Vec<&str> = Acceleration::TECHNIQUES.iter().map(|t| t.0).collect();
+                    return Err(Error::invalid("render.acceleration", format!("unknown technique '{other}' (known: {}, or default / none)", known.join(", "))));
+                }
+            }
+        }
+        Ok(a)
+    }
+
+    /// The names of the techniques that are on.
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if self.ert {
+            v.push("ert");
+        }
+        if self.ess {
+            v.push("ess");
+        }
+        v
+    }
+}
+
+impl Default for Acceleration {
+    fn default() -> Self {
+        Acceleration::DEFAULT
+    }
+}
+
+impl Serialize for Acceleration {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        self.names().serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Acceleration {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Form {
+            Text(String),
+            List(Vec<String>),
+        }
+        let form = Form::deserialize(d).map_err(|_| serde::de::Error::custom("expected \"default\", \"none\", \"ess,ert\" or a list of technique names"))?;
+        match form {
+            Form::Text(t) => Acceleration::parse(&t),
+            Form::List(l) => Acceleration::from_names(l.iter().map(String::as_str)),
+        }
+        .map_err(|e| serde::de::Error::custom(match e {
+            Error::Invalid { message, .. } => message,
+            other => other.to_string(),
+        }))
+    }
 }
 
 impl Default for RenderSpec {
@@ -313,6 +408,7 @@ impl Default for RenderSpec {
             jitter: false,
             seed: 0,
             refinement: Refinement::Secant,
+            acceleration: Acceleration::DEFAULT,
         }
     }
 }

@@ -15,6 +15,9 @@ pub enum Generator {
     /// A solid ball: value 1 − r/R over [−1, 1]³, so the isosurface 0.5 is a sphere of radius R/2
     /// (R = 1: the 0.5 isosurface has radius 0.5); values clamped to [0, 1].
     Sphere,
+    /// A small ball: value 1 − r/0.2 inside r < 0.2, 0 elsewhere — 3% of the box, the rest empty
+    /// (the sparse scene of the acceleration benchmarks).
+    Blob,
     /// Constant 1 in every grid point: a homogeneous box for analytic opacity tests.
     Box,
     /// A linear ramp along x: value = (x + 1) / 2 over [−1, 1], exactly linear in the index.
@@ -28,6 +31,7 @@ impl Generator {
             "marschner-lobb" => Generator::MarschnerLobb,
             "sphere" => Generator::Sphere,
             "box" => Generator::Box,
+            "blob" => Generator::Blob,
             "ramp" => Generator::Ramp,
             _ => return None,
         })
@@ -39,6 +43,7 @@ impl Generator {
             Generator::MarschnerLobb => marschner_lobb(x, y, z),
             Generator::Sphere => (1.0 - (x * x + y * y + z * z).sqrt()).clamp(0.0, 1.0),
             Generator::Box => 1.0,
+            Generator::Blob => (1.0 - (x * x + y * y + z * z).sqrt() / 0.2).max(0.0),
             Generator::Ramp => (x + 1.0) / 2.0,
         }
     }

@@ -62,6 +62,13 @@ impl Lut {
         }
     }
 
+    /// The entry `lookup(v)` reads (for range queries over the table).
+    #[inline]
+    pub fn index_of(&self, v: f32) -> usize {
+        let x = crate::sample::clamp_fast((v - self.lo) * self.scale, 0.0, self.last);
+        (x + 0.5) as usize
+    }
+
     /// Entries of the table.
     pub fn len(&self) -> usize {
         self.table.len()
