@@ -1,0 +1,432 @@
+"""The scene: volume, transfer function, camera, image and render settings — the CLI's scene files."""
+
+from __future__ import annotations
+
+import errno
+import json
+import math
+import os
+import threading
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _voxcast as _native
+from ._camera import DEFAULTS, Camera
+from ._image import Image
+from ._transfer import TransferFunction
+from ._volume import Volume, _triple, load
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+#: `render` keys of the scene schema (besides `shading`).
+RENDER_KEYS = ("mode", "step", "interpolation", "iso_value", "classification", "compositing",
+               "early_termination", "jitter", "seed", "refinement")
+#: `image` keys of the scene schema.
+IMAGE_KEYS = ("width", "height", "background", "composite_background")
+#: `render.shading` keys of the scene schema.
+SHADING_KEYS = ("enabled", "ambient", "diffuse", "specular", "shininess", "light", "light_direction")
+#: The `volume.source` a scene file gets for a numpy-backed volume written without its data.
+ARRAY_PLACEHOLDER = "<array>"
+
+_DTYPES = {"uint8": "8", "float32": "32"}
+
+
+def _shading_dict(shading: Any) -> Dict[str, Any]:
+    if isinstance(shading, bool):
+        return {"enabled": shading}
+    if isinstance(shading, dict):
+        unknown = set(shading) - set(SHADING_KEYS)
+        if unknown:
+            raise ValueError(f"render.shading: unknown key(s) {sorted(unknown)} (known: {', '.join(SHADING_KEYS)})")
+        out = dict(shading)
+        out.setdefault("enabled", True)
+        return out
+    raise TypeError(f"shading must be True/False or a dict of {', '.join(SHADING_KEYS)}, not {type(shading).__name__}")
+
+
+def _normalize(d: Dict[str, Any]) -> Dict[str, Any]:
+    """The scene checked by the engine, with every default filled in."""
+    return json.loads(_native.normalize_scene(json.dumps(d)))
+
+
+class Scene:
+    """One rendering, described completely: what ``voxcast render SCENE.json`` reads.
+
+    ``Scene(volume, transfer_function, camera=..., **options)``: ``volume`` is a
+    :class:`Volume` (or a 3-D numpy array, wrapped without a copy where possible);
+    ``transfer_function`` a :class:`TransferFunction` or a preset name. Every other scene option
+    is a keyword with the scene schema's name: image keys (``width``, ``height``,
+    ``background``, ``composite_background``), render keys (``mode``, ``step``,
+    ``interpolation``, ``iso_value``, ``classification``, ``compositing``,
+    ``early_termination``, ``jitter``, ``seed``, ``refinement``) and ``shading`` (True/False or
+    a dict of ``enabled``, ``ambient``, ``diffuse``, ``specular``, ``shininess``, ``light``,
+    ``light_direction``). Options not given take the engine's defaults. The engine checks the
+    scene on construction and on every change (``ValueError`` naming the key). Options are also
+    attributes (``scene.mode = "mip"``).
+    """
+
+    def __init__(
+        self,
+        volume: Union[Volume, np.ndarray],
+        transfer_function: Union[TransferFunction, str, Dict[str, Any]] = "grayscale",
+        *,
+        camera: Optional[Union[Camera, Dict[str, Any]]] = None,
+        shading: Optional[Union[bool, Dict[str, Any]]] = None,
+        **options: Any,
+    ) -> None:
+        self._volume = volume if isinstance(volume, Volume) else Volume(volume)
+        d: Dict[str, Any] = {
+            "volume": {"source": ARRAY_PLACEHOLDER},
+            "transfer_function": _tf(transfer_function).to_dict(),
+            "camera": _camera(camera).to_dict(),
+            "image": {},
+            "render": {},
+        }
+        if shading is not None:
+            d["render"]["shading"] = _shading_dict(shading)
+        for k, v in options.items():
+            if k in IMAGE_KEYS:
+                d["image"][k] = list(v) if k == "background" else v
+            elif k in RENDER_KEYS:
+                d["render"][k] = v
+            else:
+                known = ", ".join(IMAGE_KEYS + RENDER_KEYS + ("camera", "shading"))
+                raise TypeError(f"Scene() got an unknown option '{k}' (scene options: {known})")
+        self._init(_normalize(d), self._volume)
+
+    def _init(self, d: Dict[str, Any], volume: Volume) -> None:
+        self._volume = volume
+        self._d = d
+        self._lock = threading.Lock()
+        self._cache: Optional[Tuple[Tuple[str, int], Any]] = None
+
+    # ---- construction from scene files ---------------------------------------------------
+    @classmethod
+    def from_dict(cls, d: Dict[str, Any], volume: Optional[Volume] = None, *, base_dir: Optional[PathLike] = None) -> "Scene":
+        """From a scene dict (the JSON's structure). Without ``volume`` the scene's
+        ``volume`` section is built (generator) or read (file, relative to ``base_dir``)."""
+        text = json.dumps(d)
+        base = Path(base_dir if base_dir is not None else os.getcwd()) / "<dict>"
+        normalized, volume_path = _native.parse_scene_text(text, str(base))
+        return cls._from_parsed(json.loads(normalized), volume_path, volume)
+
+    @classmethod
+    def from_json(cls, source: Union[PathLike, str], *, volume: Optional[Volume] = None) -> "Scene":
+        """Reads a scene file (or JSON text, if ``source`` starts with ``{``), as the CLI does.
+
+        The volume comes from the scene's ``volume`` section (a generator, or a file relative to
+        the scene file) unless ``volume`` is given, which replaces it (needed for scenes written
+        from numpy-backed volumes without their data: ``"source": "<array>"``).
+        """
+        if isinstance(source, str) and source.lstrip().startswith("{"):
+            normalized, volume_path = _native.parse_scene_text(source, str(Path(os.getcwd()) / "<string>"))
+        else:
+            normalized, volume_path = _native.load_scene(os.fspath(source))
+        return cls._from_parsed(json.loads(normalized), volume_path, volume)
+
+    @classmethod
+    def _from_parsed(cls, d: Dict[str, Any], volume_path: Optional[str], volume: Optional[Volume]) -> "Scene":
+        if volume is None:
+            spec = d["volume"]
+            if spec["source"] == ARRAY_PLACEHOLDER:
+                raise ValueError(
+                    "volume.source: '<array>' stands for a numpy array that was not saved with the scene: "
+                    "pass it as Scene.from_json(..., volume=voxcast.Volume(array))"
+                )
+            if volume_path is None:
+                volume = Volume._from_spec(spec)
+            else:
+                if not os.path.exists(volume_path):
+                    hint = ""
+                    if "fetch" in spec:
+                        hint = f" (data set '{spec['fetch']}': run `scripts/fetch-data {spec['fetch']}`, or set VOXCAST_DATA)"
+                    raise FileNotFoundError(errno.ENOENT, f"volume.source: the file does not exist{hint}", os.fspath(volume_path))
+                volume = load(volume_path, spacing=spec.get("spacing"))
+                if "fetch" in spec:
+                    volume._source = {k: spec[k] for k in ("source", "fetch", "spacing") if k in spec}
+        elif not isinstance(volume, Volume):
+            volume = Volume(volume)
+        self = cls.__new__(cls)
+        self._init(d, volume)
+        return self
+
+    @classmethod
+    def demo(cls) -> "Scene":
+        """The built-in demo: Marschner–Lobb 128³ with two shaded shells (``voxcast render --demo``)."""
+        return cls.from_json(_native.demo_scene())
+
+    # ---- the parts ------------------------------------------------------------------------
+    @property
+    def volume(self) -> Volume:
+        """The volume rendered."""
+        return self._volume
+
+    @volume.setter
+    def volume(self, volume: Union[Volume, np.ndarray]) -> None:
+        self._volume = volume if isinstance(volume, Volume) else Volume(volume)
+        self._cache = None
+
+    @property
+    def transfer_function(self) -> TransferFunction:
+        """The transfer function (a copy; assign to change it)."""
+        return TransferFunction.from_dict(self._d["transfer_function"])
+
+    @transfer_function.setter
+    def transfer_function(self, tf: Union[TransferFunction, str, Dict[str, Any]]) -> None:
+        self._update({"transfer_function": _tf(tf).to_dict()})
+
+    @property
+    def camera(self) -> Camera:
+        """The camera (a copy; assign to change it)."""
+        return Camera.from_dict({k: v for k, v in self._d["camera"].items()})
+
+    @camera.setter
+    def camera(self, camera: Union[Camera, Dict[str, Any]]) -> None:
+        self._update({"camera": _camera(camera).to_dict()})
+
+    @property
+    def shading(self) -> Dict[str, Any]:
+        """``render.shading`` (a copy; assign True/False or a dict of its keys to change it)."""
+        return dict(self._d["render"]["shading"])
+
+    @shading.setter
+    def shading(self, shading: Union[bool, Dict[str, Any]]) -> None:
+        merged = dict(self._d["render"]["shading"])
+        merged.update(_shading_dict(shading))
+        self._update({"render": {"shading": merged}})
+
+    def _update(self, patch: Dict[str, Any]) -> None:
+        d = json.loads(json.dumps(self._d))
+        for section, values in patch.items():
+            if section in ("transfer_function", "camera"):
+                d[section] = values
+            else:
+                for k, v in values.items():
+                    if v is None:
+                        d[section].pop(k, None)
+                    else:
+                        d[section][k] = v
+        self._d = _normalize(d)
+
+    def replace(self, **changes: Any) -> "Scene":
+        """A copy with some parts or options changed (same keywords as the constructor, plus
+        ``volume``); the volume's voxels are shared, never copied."""
+        new = Scene.__new__(Scene)
+        new._init(json.loads(json.dumps(self._d)), self._volume)
+        for k, v in changes.items():
+            if k in ("volume", "transfer_function", "camera", "shading") or k in RENDER_KEYS or k in IMAGE_KEYS:
+                setattr(new, k, v)
+            else:
+                raise TypeError(f"replace() got an unknown option '{k}'")
+        return new
+
+    # ---- scene files ------------------------------------------------------------------------
+    def to_dict(self) -> Dict[str, Any]:
+        """The scene as a dict with every key (the structure of the JSON files). A numpy-backed
+        volume appears as ``{"source": "<array>", "spacing": [...]}``."""
+        d = json.loads(json.dumps(self._d))
+        d["volume"] = self._volume_section(None, None)
+        return d
+
+    def _volume_section(self, json_dir: Optional[Path], volume_file: Optional[PathLike]) -> Dict[str, Any]:
+        vol = self._volume
+        if volume_file is not None:
+            target = Path(os.fspath(volume_file))
+            where = target if target.is_absolute() or json_dir is None else json_dir / target
+            np.save(where, np.ascontiguousarray(vol.to_numpy()), allow_pickle=False)
+            return {"source": os.fspath(target), "spacing": list(vol.spacing)}
+        src = vol.source
+        if src is None:
+            return {"source": ARRAY_PLACEHOLDER, "spacing": list(vol.spacing)}
+        if "fetch" not in src and "size" not in src and json_dir is not None:
+            path = Path(src["source"])
+            try:
+                src["source"] = os.path.relpath(path, json_dir)
+            except ValueError:  # another drive (Windows)
+                src["source"] = str(path)
+        if "size" not in src:  # a file: its spacing is part of what the scene renders
+            src["spacing"] = list(vol.spacing)
+        return src
+
+    def to_json(self, path: Optional[PathLike] = None, *, volume_file: Optional[PathLike] = None) -> str:
+        """The scene as JSON (the engine's own formatting); written to ``path`` when given.
+
+        A synthetic or file volume is written as its ``volume`` section (file paths relative to
+        ``path``'s folder). A numpy-backed volume has no file: give ``volume_file="name.npy"``
+        to save its voxels there (relative to ``path``'s folder) and reference it; writing a
+        file without it raises ``ValueError``, and the returned text alone holds
+        ``"source": "<array>"`` (read it back with ``Scene.from_json(text, volume=...)``).
+        """
+        json_dir = Path(os.fspath(path)).resolve().parent if path is not None else None
+        if path is not None and volume_file is None and self._volume.source is None:
+            raise ValueError(
+                "this scene's volume is a numpy array, which a scene file cannot hold: pass "
+                "volume_file='volume.npy' to save the voxels beside the scene, or call to_json() without a "
+                "path for the text (with \"source\": \"<array>\")"
+            )
+        d = json.loads(json.dumps(self._d))
+        d["volume"] = self._volume_section(json_dir, volume_file)
+        text = _native.normalize_scene(json.dumps(d))
+        if path is not None:
+            Path(os.fspath(path)).write_text(text + "\n", encoding="utf-8")
+        return text
+
+    # ---- rendering ---------------------------------------------------------------------------
+    def _renderer(self, width: Optional[int], height: Optional[int], threads: int) -> Tuple[Any, bool]:
+        d = self._d
+        if width is not None or height is not None:
+            d = json.loads(json.dumps(d))
+            if width is not None:
+                d["image"]["width"] = int(width)
+            if height is not None:
+                d["image"]["height"] = int(height)
+        text = json.dumps(d)
+        threads = int(threads)
+        if threads < 0:
+            raise ValueError(f"threads must be ≥ 0 (0 = one per core), got {threads}")
+        key = (text, threads, id(self._volume._native))
+        with self._lock:
+            cached = self._cache
+        if cached is not None and cached[0] == key:
+            return cached[1], d["image"]["composite_background"]
+        renderer = _native.NativeRenderer(text, self._volume._native, threads)
+        with self._lock:
+            self._cache = (key, renderer)
+        return renderer, d["image"]["composite_background"]
+
+    def render(
+        self,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        *,
+        dtype: Any = "uint8",
+        threads: int = 0,
+        premultiplied: bool = False,
+    ) -> Image:
+        """Renders the scene; returns an (H, W, 4) :class:`Image` (a numpy array).
+
+        ``width``/``height`` override the scene's image size for this call. ``dtype``: uint8
+        (the PNG's values, bit for bit) or float32 (0..1; ``premultiplied=True`` gives the
+        engine's raw opacity-weighted colour). With ``composite_background`` the colour is over
+        the background and alpha is opaque. ``threads`` caps the engine's threads (0 = one per
+        core). The GIL is released while the engine renders.
+        """
+        name = np.dtype(dtype).name
+        if name not in _DTYPES:
+            raise ValueError(f"dtype must be uint8 or float32, not {name}")
+        if premultiplied and name != "float32":
+            raise ValueError("premultiplied=True needs dtype=float32")
+        renderer, composited = self._renderer(width, height, threads)
+        if premultiplied:
+            kind = "premultiplied32"
+        else:
+            kind = ("over" if composited else ("rgba" if name == "uint8" else "straight")) + _DTYPES[name]
+        array, _samples = renderer.render(kind)
+        image = array.view(Image)
+        image.composited = bool(composited) and not premultiplied
+        image.premultiplied = premultiplied
+        return image
+
+    def save(self, path: PathLike, width: Optional[int] = None, height: Optional[int] = None, *, threads: int = 0) -> None:
+        """Renders and writes a PNG, byte for byte what ``voxcast render SCENE.json -o PATH``
+        writes (RGB over the background with ``composite_background``, else RGBA)."""
+        renderer, _ = self._renderer(width, height, threads)
+        renderer.write_png(os.fspath(path))
+
+    def _repr_png_(self) -> bytes:
+        """Jupyter's display hook: the rendered scene as PNG."""
+        return self.render().png_bytes()
+
+    # ---- turntables ------------------------------------------------------------------------
+    def orbit(
+        self,
+        frames: int = 36,
+        *,
+        degrees: float = 360.0,
+        path: Optional[PathLike] = None,
+        fps: float = 15.0,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        dtype: Any = "uint8",
+        threads: int = 0,
+    ) -> List[Image]:
+        """A turntable: ``frames`` renders with the camera turned about ``up`` by
+        ``degrees`` in all (from the current view; the last frame stops one step short of a
+        full turn). Returns the images; with ``path`` also writes them as an animated GIF
+        (``.gif``, needs Pillow) or an MP4 (``.mp4``, needs imageio-ffmpeg) at ``fps``."""
+        if frames < 1:
+            raise ValueError(f"frames must be at least 1, got {frames}")
+        cam = self.camera
+        images = []
+        for i in range(frames):
+            angle = degrees * i / frames
+            if cam.eye is not None:
+                target = cam.target if cam.target is not None else self._volume.center
+                eye = _rotate(np.subtract(cam.eye, target), cam.up, angle) + np.asarray(target)
+                frame_cam = cam.replace(eye=list(eye))
+            else:
+                frame_cam = cam.replace(azimuth=cam.azimuth + angle)
+            images.append(self.replace(camera=frame_cam).render(width, height, dtype=dtype, threads=threads))
+        if path is not None:
+            from ._animation import save_animation
+
+            save_animation(images, path, fps=fps, background=self._d["image"]["background"])
+        return images
+
+    def __repr__(self) -> str:
+        r, im = self._d["render"], self._d["image"]
+        tf = self.transfer_function
+        return (
+            f"voxcast.Scene({self._volume!r}, {tf!r}, mode={r['mode']!r}, interpolation={r['interpolation']!r}, "
+            f"shading={r['shading']['enabled']}, image={im['width']}x{im['height']})"
+        )
+
+
+def _rotate(v: np.ndarray, axis: Sequence[float], degrees: float) -> np.ndarray:
+    """``v`` turned by ``degrees`` about ``axis`` (Rodrigues)."""
+    k = np.asarray(axis, dtype=np.float64)
+    k = k / np.linalg.norm(k)
+    t = math.radians(degrees)
+    v = np.asarray(v, dtype=np.float64)
+    return v * math.cos(t) + np.cross(k, v) * math.sin(t) + k * np.dot(k, v) * (1 - math.cos(t))
+
+
+def _tf(tf: Union[TransferFunction, str, Dict[str, Any]]) -> TransferFunction:
+    if isinstance(tf, TransferFunction):
+        return tf
+    if isinstance(tf, str):
+        return TransferFunction.preset(tf)
+    if isinstance(tf, dict):
+        return TransferFunction.from_dict(tf)
+    raise TypeError(f"transfer_function must be a TransferFunction, a preset name or a dict, not {type(tf).__name__}")
+
+
+def _camera(camera: Optional[Union[Camera, Dict[str, Any]]]) -> Camera:
+    if camera is None:
+        return Camera()
+    if isinstance(camera, Camera):
+        return camera
+    if isinstance(camera, dict):
+        return Camera.from_dict(camera)
+    raise TypeError(f"camera must be a Camera or a dict, not {type(camera).__name__}")
+
+
+def _option_property(section: str, key: str) -> property:
+    def get(self: Scene) -> Any:
+        return self._d[section].get(key)
+
+    def set_(self: Scene, value: Any) -> None:
+        if key == "background" and value is not None:
+            value = list(value)
+        self._update({section: {key: value}})
+
+    return property(get, set_, doc=f"The scene's ``{section}.{key}``.")
+
+
+for _k in RENDER_KEYS:
+    setattr(Scene, _k, _option_property("render", _k))
+for _k in IMAGE_KEYS:
+    setattr(Scene, _k, _option_property("image", _k))
+del _k
