@@ -102,6 +102,28 @@ fn nifti_sform_rescale_endians_gzip() {
 }
 
 #[test]
+fn nifti2_and_hdr_img_pair() {
+    let d = tmpdir("nifti2");
+    let f = open(&d, "two.nii", &nifti2());
+    assert_eq!(f.format, Format::Nifti2);
+    assert_eq!(f.volume.data().voxel_type(), VoxelType::F32);
+    check_values(&f.volume, 1.0, 0.0);
+    assert!(close(f.volume.grid().origin, [-3.0, -4.0, 5.0]));
+    assert!(close(f.volume.grid().spacing, [0.5, 0.5, 1.5]));
+    // the NIfTI-1 fixture as an 'ni1' pair: header in .hdr, voxels at offset 0 of .img
+    let mut one = nifti(true);
+    one[344..348].copy_from_slice(b"ni1\0");
+    one[108..112].copy_from_slice(&0f32.to_be_bytes());
+    std::fs::write(d.join("pair.hdr"), &one[..348]).unwrap();
+    std::fs::write(d.join("pair.img"), &one[352..]).unwrap();
+    for name in ["pair.hdr", "pair.img"] {
+        let f =
+            read(&d.join(name), &ReadOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        check_values(&f.volume, 2.0, -5.0);
+    }
+}
+
+#[test]
 fn npy_c_and_fortran_agree() {
     let d = tmpdir("npy");
     for (name, fortran) in [("c.npy", false), ("f.npy", true)] {

@@ -333,6 +333,7 @@ pub fn all() -> Vec<(String, Vec<u8>)> {
         ("le.nii".into(), nifti(false)),
         ("be.nii".into(), nifti(true)),
         ("gz.nii.gz".into(), gzip(&nifti(false))),
+        ("two.nii".into(), nifti2()),
         ("c.npy".into(), npy(false)),
         ("f.npy".into(), npy(true)),
         ("raw.mha".into(), mha(false)),
@@ -479,4 +480,29 @@ pub fn dicom_slice(s: &DicomSlice) -> Vec<u8> {
     let mut out = Vec::new();
     f.write_all(&mut out).unwrap();
     out
+}
+
+/// NIfTI-2 single file: float32, sform RAS diag(0.5, 0.5, 1.5), origin RAS (3, 4, 5), no rescale.
+pub fn nifti2() -> Vec<u8> {
+    let mut h = vec![0u8; 544];
+    h[0..4].copy_from_slice(&540i32.to_le_bytes());
+    h[4..12].copy_from_slice(b"n+2\0\r\n\x1a\n");
+    h[12..14].copy_from_slice(&16i16.to_le_bytes());
+    h[14..16].copy_from_slice(&32i16.to_le_bytes());
+    for (i, d) in [3i64, 4, 3, 2, 1, 1, 1, 1].iter().enumerate() {
+        h[16 + 8 * i..24 + 8 * i].copy_from_slice(&d.to_le_bytes());
+    }
+    for (i, p) in [1f64, 0.5, 0.5, 1.5, 1.0, 1.0, 1.0, 1.0].iter().enumerate() {
+        h[104 + 8 * i..112 + 8 * i].copy_from_slice(&p.to_le_bytes());
+    }
+    h[168..176].copy_from_slice(&544i64.to_le_bytes());
+    h[348..352].copy_from_slice(&1i32.to_le_bytes());
+    let srow = [[0.5f64, 0., 0., 3.], [0., 0.5, 0., 4.], [0., 0., 1.5, 5.]];
+    for (r, row) in srow.iter().enumerate() {
+        for (c, x) in row.iter().enumerate() {
+            h[400 + 32 * r + 8 * c..408 + 32 * r + 8 * c].copy_from_slice(&x.to_le_bytes());
+        }
+    }
+    h.extend(f32_le(&values(DIMS)));
+    h
 }
