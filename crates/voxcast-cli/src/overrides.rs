@@ -175,7 +175,8 @@ impl Overrides {
             scene.image.composite_background = true;
         }
         if let Some(a) = &self.accel {
-            scene.render.acceleration = voxcast::scene::Acceleration::parse(a).with_context(|| format!("--accel {a}"))?;
+            scene.render.acceleration =
+                voxcast::scene::Acceleration::parse(a).with_context(|| format!("--accel {a}"))?;
         }
         Ok(())
     }

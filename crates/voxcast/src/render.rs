@@ -154,7 +154,11 @@ impl Renderer {
         let dims = self.volume.grid().dims;
         let cells = self.pool.install(|| match &self.coefficients {
             Some(c) => Macrocells::build(c, dims, r.interpolation),
-            None => with_voxels!(self.volume.data(), |v| Macrocells::build(v, dims, r.interpolation)),
+            None => with_voxels!(self.volume.data(), |v| Macrocells::build(
+                v,
+                dims,
+                r.interpolation
+            )),
         });
         let visibility = match r.mode {
             Mode::Isosurface => Visibility::Iso(self.integrator().iso_value),
@@ -192,7 +196,9 @@ impl Renderer {
 
     /// Bytes held beyond the volume itself (prefilter coefficients, tables).
     pub fn extra_bytes(&self) -> usize {
-        self.skipping.as_ref().map_or(0, |(c, o)| c.bytes() + o.flags.len())
+        self.skipping
+            .as_ref()
+            .map_or(0, |(c, o)| c.bytes() + o.flags.len())
             + self.coefficients.as_ref().map_or(0, |c| c.len() * 4)
             + (self.lut.len() + self.display_lut.len()) * 16
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
@@ -202,7 +208,10 @@ impl Renderer {
     pub fn render(&self, progress: Option<Progress>) -> Frame {
         match &self.skipping {
             Some((_, occupancy)) => {
-                let skip = SkipIntervals { occupancy, margin: self.integrator().step };
+                let skip = SkipIntervals {
+                    occupancy,
+                    margin: self.integrator().step,
+                };
                 with_field!(self, |field| self.render_with(field, &skip, progress))
             }
             None => with_field!(self, |field| self.render_with(field, &WholeRay, progress)),
@@ -265,7 +274,11 @@ impl Renderer {
             mode: r.mode,
             compositing: r.compositing,
             classification: r.classification,
-            termination: if r.acceleration.ert { r.early_termination as f32 } else { 1.0 },
+            termination: if r.acceleration.ert {
+                r.early_termination as f32
+            } else {
+                1.0
+            },
             step: (r.step * h) as f32,
             lut: &self.lut,
             display_lut: &self.display_lut,

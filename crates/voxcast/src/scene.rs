@@ -313,12 +313,23 @@ pub struct Acceleration {
 
 impl Acceleration {
     /// The defaults: every lossless technique.
-    pub const DEFAULT: Acceleration = Acceleration { ert: true, ess: true };
+    pub const DEFAULT: Acceleration = Acceleration {
+        ert: true,
+        ess: true,
+    };
     /// The plain ray caster: no skipping, no termination.
-    pub const NONE: Acceleration = Acceleration { ert: false, ess: false };
+    pub const NONE: Acceleration = Acceleration {
+        ert: false,
+        ess: false,
+    };
     /// Technique names, with what each does.
-    pub const TECHNIQUES: [(&'static str, &'static str); 2] =
-        [("ert", "early ray termination at render.early_termination"), ("ess", "empty-space skipping: macrocell occupancy walked by a 3D DDA")];
+    pub const TECHNIQUES: [(&'static str, &'static str); 2] = [
+        ("ert", "early ray termination at render.early_termination"),
+        (
+            "ess",
+            "empty-space skipping: macrocell occupancy walked by a 3D DDA",
+        ),
+    ];
 
     /// Parses `"default"`, `"none"` or names separated by commas (`"ess,ert"`).
     pub fn parse(text: &str) -> Result<Acceleration> {
@@ -342,7 +353,13 @@ impl Acceleration {
                 }
                 other => {
                     let known: Vec<&str> = Acceleration::TECHNIQUES.iter().map(|t| t.0).collect();
-                    return Err(Error::invalid("render.acceleration", format!("unknown technique '{other}' (known: {}, or default / none)", known.join(", "))));
+                    return Err(Error::invalid(
+                        "render.acceleration",
+                        format!(
+                            "unknown technique '{other}' (known: {}, or default / none)",
+                            known.join(", ")
+                        ),
+                    ));
                 }
             }
         }
@@ -382,15 +399,21 @@ impl<'de> Deserialize<'de> for Acceleration {
             Text(String),
             List(Vec<String>),
         }
-        let form = Form::deserialize(d).map_err(|_| serde::de::Error::custom("expected \"default\", \"none\", \"ess,ert\" or a list of technique names"))?;
+        let form = Form::deserialize(d).map_err(|_| {
+            serde::de::Error::custom(
+                "expected \"default\", \"none\", \"ess,ert\" or a list of technique names",
+            )
+        })?;
         match form {
             Form::Text(t) => Acceleration::parse(&t),
             Form::List(l) => Acceleration::from_names(l.iter().map(String::as_str)),
         }
-        .map_err(|e| serde::de::Error::custom(match e {
-            Error::Invalid { message, .. } => message,
-            other => other.to_string(),
-        }))
+        .map_err(|e| {
+            serde::de::Error::custom(match e {
+                Error::Invalid { message, .. } => message,
+                other => other.to_string(),
+            })
+        })
     }
 }
 

@@ -41,25 +41,76 @@ impl Shader {
     /// Where the gradient vanishes the colour is returned unshaded.
     #[inline]
     pub fn shade(&self, c: Vec4, gradient: Vec3A, view: Vec3A, min_gradient: f32) -> Vec4 {
-        let len = gradient.length();
-        if !(len > min_gradient) {
+        self.along(view).shade(c, gradient, min_gradient)
+    }
+
+    /// The per-ray part of shading: light and half vector for rays along `view`.
+    #[inline]
+    pub fn along(&self, view: Vec3A) -> RayShader {
+        let to_eye = -view;
+        let light = self.light.unwrap_or(to_eye);
+        let half = (light + to_eye).normalize_or_zero();
+        let shininess = self.shininess;
+        let integral = shininess.fract() == 0.0 && (0.0..=256.0).contains(&shininess);
+        RayShader {
+            shader: *self,
+            to_eye,
+            light,
+            half,
+            integral_shininess: integral.then_some(shininess as u32),
+        }
+    }
+}
+
+/// A [`Shader`] with its per-ray vectors resolved, so each sample pays only for its normal.
+#[derive(Clone, Copy, Debug)]
+pub struct RayShader {
+    shader: Shader,
+    to_eye: Vec3A,
+    light: Vec3A,
+    half: Vec3A,
+    integral_shininess: Option<u32>,
+}
+
+/// x^n by repeated squaring (exact for the integral exponents scenes use; powf costs ~10×).
+#[inline]
+fn powi(mut x: f32, mut n: u32) -> f32 {
+    let mut r = 1.0;
+    while n > 0 {
+        if n & 1 == 1 {
+            r *= x;
+        }
+        x *= x;
+        n >>= 1;
+    }
+    r
+}
+
+impl RayShader {
+    /// See [`Shader::shade`].
+    #[inline]
+    pub fn shade(&self, c: Vec4, gradient: Vec3A, min_gradient: f32) -> Vec4 {
+        let len_sq = gradient.length_squared();
+        if !(len_sq > min_gradient * min_gradient) {
             return c;
         }
-        let mut n = -gradient / len;
-        let to_eye = -view;
-        if n.dot(to_eye) < 0.0 {
+        let mut n = gradient * -len_sq.sqrt().recip();
+        if n.dot(self.to_eye) < 0.0 {
             n = -n;
         }
-        let l = self.light.unwrap_or(to_eye);
-        let n_dot_l = n.dot(l).max(0.0);
-        let h = (l + to_eye).normalize_or_zero();
-        let n_dot_h = n.dot(h).max(0.0);
-        let spec = if self.specular > 0.0 && n_dot_l > 0.0 {
-            self.specular * n_dot_h.powf(self.shininess)
+        let s = &self.shader;
+        let n_dot_l = n.dot(self.light).max(0.0);
+        let spec = if s.specular > 0.0 && n_dot_l > 0.0 {
+            let n_dot_h = n.dot(self.half).max(0.0);
+            s.specular
+                * match self.integral_shininess {
+                    Some(e) => powi(n_dot_h, e),
+                    None => n_dot_h.powf(s.shininess),
+                }
         } else {
             0.0
         };
-        let k = self.ambient + self.diffuse * n_dot_l;
+        let k = s.ambient + s.diffuse * n_dot_l;
         let a = c.w;
         // Straight colour c/α shaded is c·k + spec, clamped to 1; in weighted form ×α.
         let rgb = (Vec3A::from(c.truncate()) * k + Vec3A::splat(spec * a)).min(Vec3A::splat(a));
@@ -104,6 +155,17 @@ mod tests {
             PHONG.shade(c, Vec3A::splat(f32::NAN), Vec3A::Z, MIN_GRADIENT),
             c
         );
+    }
+
+    #[test]
+    fn integral_and_fractional_shininess_agree() {
+        let mut s = PHONG;
+        let c = Vec4::new(0.5, 0.5, 0.5, 1.0);
+        let g = Vec3A::new(0.3, 0.2, 1.0);
+        let a = s.shade(c, g, Vec3A::Z, MIN_GRADIENT);
+        s.shininess = 10.0 + 1e-4;
+        let b = s.shade(c, g, Vec3A::Z, MIN_GRADIENT);
+        assert!((a - b).abs().max_element() < 1e-4, "{a} vs {b}");
     }
 
     #[test]

@@ -18,7 +18,12 @@ pub struct SkipIntervals<'a> {
 }
 
 impl IntervalIterator for SkipIntervals<'_> {
-    fn walk<V: FnMut(Interval) -> ControlFlow<()>>(&self, ray: &IndexRay, span: Interval, mut visit: V) -> ControlFlow<()> {
+    fn walk<V: FnMut(Interval) -> ControlFlow<()>>(
+        &self,
+        ray: &IndexRay,
+        span: Interval,
+        mut visit: V,
+    ) -> ControlFlow<()> {
         let blocks = self.occupancy.blocks;
         let b = BLOCK as f32;
         let p0 = ray.at(span.t0);
@@ -43,7 +48,10 @@ impl IntervalIterator for SkipIntervals<'_> {
         let margin = self.margin;
         let mut pending: Option<Interval> = None;
         let mut emit = |iv: Interval, pending: &mut Option<Interval>| -> ControlFlow<()> {
-            let iv = Interval { t0: (iv.t0 - margin).max(span.t0), t1: (iv.t1 + margin).min(span.t1) };
+            let iv = Interval {
+                t0: (iv.t0 - margin).max(span.t0),
+                t1: (iv.t1 + margin).min(span.t1),
+            };
             match pending {
                 Some(p) if iv.t0 <= p.t1 => {
                     p.t1 = p.t1.max(iv.t1);
@@ -61,7 +69,9 @@ impl IntervalIterator for SkipIntervals<'_> {
         let mut t = span.t0;
         let mut run: Option<f32> = None;
         loop {
-            let occupied = self.occupancy.get(cell[0] as usize, cell[1] as usize, cell[2] as usize);
+            let occupied = self
+                .occupancy
+                .get(cell[0] as usize, cell[1] as usize, cell[2] as usize);
             let axis = if t_max[0] <= t_max[1] && t_max[0] <= t_max[2] {
                 0
             } else if t_max[1] <= t_max[2] {
@@ -89,7 +99,13 @@ impl IntervalIterator for SkipIntervals<'_> {
             t_max[axis] += t_delta[axis];
         }
         if let Some(start) = run {
-            emit(Interval { t0: start, t1: span.t1 }, &mut pending)?;
+            emit(
+                Interval {
+                    t0: start,
+                    t1: span.t1,
+                },
+                &mut pending,
+            )?;
         }
         match pending {
             Some(p) => visit(p),

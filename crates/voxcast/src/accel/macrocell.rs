@@ -29,7 +29,11 @@ impl Macrocells {
     /// range bounds the field. NaN voxels are ignored (they reconstruct as NaN, which
     /// classifies as the range's minimum; see `Lut::lookup`), the minimum of the range of
     /// the volume included in each block that holds one.
-    pub fn build<T: Voxel>(data: &[T], dims: [usize; 3], interpolation: Interpolation) -> Macrocells {
+    pub fn build<T: Voxel>(
+        data: &[T],
+        dims: [usize; 3],
+        interpolation: Interpolation,
+    ) -> Macrocells {
         let reach = interpolation.footprint();
         let cells = [0, 1, 2].map(|a| dims[a].saturating_sub(1).max(1));
         let blocks = [0, 1, 2].map(|a| cells[a].div_ceil(BLOCK));

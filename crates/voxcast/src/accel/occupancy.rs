@@ -50,9 +50,17 @@ impl Occupancy {
                     })
                     .collect()
             }
-            Visibility::Iso(iso) => cells.min.par_iter().zip(cells.max.par_iter()).map(|(&lo, &hi)| (lo <= iso && iso <= hi) as u8).collect(),
+            Visibility::Iso(iso) => cells
+                .min
+                .par_iter()
+                .zip(cells.max.par_iter())
+                .map(|(&lo, &hi)| (lo <= iso && iso <= hi) as u8)
+                .collect(),
         };
-        Occupancy { blocks: cells.blocks, flags }
+        Occupancy {
+            blocks: cells.blocks,
+            flags,
+        }
     }
 
     /// Is block (i, j, k) visible?

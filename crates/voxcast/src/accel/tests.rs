@@ -24,13 +24,20 @@ const ML: &str = include_str!("../../../../bench/scenes/ml256-composite.json");
 const SPARSE: &str = include_str!("../../../../bench/scenes/sparse-blob.json");
 const ISO: &str = include_str!("../../../../bench/scenes/ml41-iso.json");
 
-const ESS_ONLY: Acceleration = Acceleration { ert: false, ess: true };
+const ESS_ONLY: Acceleration = Acceleration {
+    ert: false,
+    ess: true,
+};
 
 #[test]
 fn skipping_changes_no_pixel() {
     let mut ml = load(ML);
     ml.volume.size = Some([65; 3]);
-    let mut cases = vec![("ml", ml.clone()), ("sparse", load(SPARSE)), ("iso", load(ISO))];
+    let mut cases = vec![
+        ("ml", ml.clone()),
+        ("sparse", load(SPARSE)),
+        ("iso", load(ISO)),
+    ];
     for interpolation in ["nearest", "catmull-rom", "tricubic", "bspline"] {
         let mut s = ml.clone();
         s.render.interpolation = serde_json::from_value(interpolation.into()).unwrap();
@@ -52,12 +59,29 @@ fn skipping_changes_no_pixel() {
     for (name, s) in cases {
         let plain = render(&s, Acceleration::NONE);
         let skipped = render(&s, ESS_ONLY);
-        let worst = plain.image.pixels.iter().zip(&skipped.image.pixels).map(|(a, b)| (*a - *b).abs().max_element()).fold(0.0f32, f32::max);
-        assert!(worst <= 1.0 / 255.0, "{name}: skipping moved a pixel by {worst}");
+        let worst = plain
+            .image
+            .pixels
+            .iter()
+            .zip(&skipped.image.pixels)
+            .map(|(a, b)| (*a - *b).abs().max_element())
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst <= 1.0 / 255.0,
+            "{name}: skipping moved a pixel by {worst}"
+        );
         if s.render.mode == Mode::Composite && s.render.classification == Classification::Post {
-            assert_eq!(plain.image, skipped.image, "{name}: zero-opacity samples add exactly nothing");
+            assert_eq!(
+                plain.image, skipped.image,
+                "{name}: zero-opacity samples add exactly nothing"
+            );
         }
-        assert!(skipped.samples <= plain.samples, "{name}: {} vs {}", skipped.samples, plain.samples);
+        assert!(
+            skipped.samples <= plain.samples,
+            "{name}: {} vs {}",
+            skipped.samples,
+            plain.samples
+        );
     }
 }
 
@@ -66,8 +90,16 @@ fn the_sparse_scene_skips_most_samples() {
     let s = load(SPARSE);
     let plain = render(&s, Acceleration::NONE);
     let skipped = render(&s, ESS_ONLY);
-    assert!(skipped.samples * 5 < plain.samples, "{} samples with skipping vs {} without", skipped.samples, plain.samples);
-    assert!(plain.image.pixels.iter().any(|p| p.w > 0.5), "the blob is visible");
+    assert!(
+        skipped.samples * 5 < plain.samples,
+        "{} samples with skipping vs {} without",
+        skipped.samples,
+        plain.samples
+    );
+    assert!(
+        plain.image.pixels.iter().any(|p| p.w > 0.5),
+        "the blob is visible"
+    );
 }
 
 #[test]
@@ -85,10 +117,25 @@ fn a_transparent_transfer_function_occupies_nothing() {
 #[test]
 fn acceleration_names_parse() {
     assert_eq!(Acceleration::parse("none").unwrap(), Acceleration::NONE);
-    assert_eq!(Acceleration::parse("default").unwrap(), Acceleration::DEFAULT);
+    assert_eq!(
+        Acceleration::parse("default").unwrap(),
+        Acceleration::DEFAULT
+    );
     assert_eq!(Acceleration::parse("ess").unwrap(), ESS_ONLY);
-    assert_eq!(Acceleration::parse("ess, ert").unwrap(), Acceleration::DEFAULT);
-    assert!(Acceleration::parse("ess,warp").unwrap_err().to_string().contains("warp"));
+    assert_eq!(
+        Acceleration::parse("ess, ert").unwrap(),
+        Acceleration::DEFAULT
+    );
+    assert!(Acceleration::parse("ess,warp")
+        .unwrap_err()
+        .to_string()
+        .contains("warp"));
     let s: crate::scene::RenderSpec = serde_json::from_str(r#"{"acceleration": ["ert"]}"#).unwrap();
-    assert_eq!(s.acceleration, Acceleration { ert: true, ess: false });
+    assert_eq!(
+        s.acceleration,
+        Acceleration {
+            ert: true,
+            ess: false
+        }
+    );
 }

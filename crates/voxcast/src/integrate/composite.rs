@@ -9,6 +9,7 @@ use super::{Integrator, Lattice, RayInput, Scratch};
 use crate::interval::{Interval, IntervalIterator};
 use crate::sample::Field;
 use crate::scene::Compositing;
+use crate::shade::RayShader;
 use crate::transfer::Classification;
 
 impl Integrator<'_> {
@@ -21,6 +22,7 @@ impl Integrator<'_> {
         &self,
         field: &F,
         input: &RayInput,
+        shader: Option<&RayShader>,
         lattice: &Lattice,
         t: f32,
         len: f32,
@@ -57,8 +59,8 @@ impl Integrator<'_> {
             if let Some(go) = self.gradient_opacity {
                 c *= go.factor(g.length());
             }
-            if let Some(shader) = &self.shader {
-                c = shader.shade(c, g, input.view, self.min_gradient);
+            if let Some(shader) = shader {
+                c = shader.shade(c, g, self.min_gradient);
             }
         }
         c
@@ -77,6 +79,7 @@ impl Integrator<'_> {
     ) -> Vec4 {
         let mut cache = (f32::NAN, 0.0);
         let mut acc = Vec4::ZERO;
+        let shader = self.shader.map(|s| s.along(input.view));
         match self.compositing {
             Compositing::FrontToBack => {
                 // Eq. 4 carried as transmittance T = 1 − α: C += T·αₛcₛ; T ·= (1 − αₛ). The same
@@ -97,6 +100,7 @@ impl Integrator<'_> {
                         let c = self.segment(
                             field,
                             input,
+                            shader.as_ref(),
                             lattice,
                             (kf + lattice.offset) * step,
                             step,
@@ -116,6 +120,7 @@ impl Integrator<'_> {
                         let c = self.segment(
                             field,
                             input,
+                            shader.as_ref(),
                             lattice,
                             t,
                             len,
@@ -153,7 +158,16 @@ impl Integrator<'_> {
                         } else {
                             input.ray.at(t)
                         };
-                        let c = self.segment(field, input, lattice, t, len, p, &mut cache);
+                        let c = self.segment(
+                            field,
+                            input,
+                            shader.as_ref(),
+                            lattice,
+                            t,
+                            len,
+                            p,
+                            &mut cache,
+                        );
                         // Eq. 5: C = C(1 − αₛ) + αₛcₛ; α = α(1 − αₛ) + αₛ.
                         acc = acc * (1.0 - c.w) + c;
                     }

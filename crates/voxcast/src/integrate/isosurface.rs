@@ -110,13 +110,13 @@ impl Integrator<'_> {
             return Vec4::ZERO;
         }
         let mut acc = Vec4::ZERO;
+        let shader = self.shader.map(|s| s.along(input.view));
         self.crossings(field, intervals, input, lattice, span, samples, |t| {
             let p = input.ray.at(t);
-            let c = match &self.shader {
+            let c = match &shader {
                 Some(shader) => shader.shade(
                     base,
                     field.gradient(p, self.inv_two_spacing),
-                    input.view,
                     self.min_gradient,
                 ),
                 None => base,

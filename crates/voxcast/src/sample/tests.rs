@@ -216,3 +216,20 @@ fn preclassified_trilinear_interpolates_grid_colours() {
     let c = f.classified(p, &classify);
     assert!((c - classify(lin_at(p))).abs().max_element() < 1e-4);
 }
+
+#[test]
+fn trilinear_gradient_matches_six_shifted_reconstructions() {
+    let dims = [9, 8, 7];
+    let v = noise(dims);
+    let f = Trilinear::new(&v, dims);
+    let inv = Vec3A::new(0.5, 0.25, 1.0);
+    for p in positions(-0.5, [8.5, 7.5, 6.5], 3000) {
+        let g = |a: Vec3A| f.value(p + a) - f.value(p - a);
+        let want = Vec3A::new(g(Vec3A::X), g(Vec3A::Y), g(Vec3A::Z)) * inv;
+        let got = f.gradient(p, inv);
+        assert!(
+            (got - want).abs().max_element() < 1e-5,
+            "at {p}: {got} vs {want}"
+        );
+    }
+}

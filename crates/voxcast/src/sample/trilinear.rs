@@ -88,6 +88,38 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
         n.x + (n.y - n.x) * f.x
     }
 
+    /// Eq. 10 at the eight corners of the cell, interpolated trilinearly: the same value as
+    /// the default's six shifted reconstructions (a one-voxel shift keeps the weights), from
+    /// 32 voxel reads and one cell lookup instead of 48 reads and six. Cells touching the
+    /// border take the default, which clamps.
+    #[inline]
+    fn gradient(&self, p: Vec3A, inv_two_spacing: Vec3A) -> Vec3A {
+        let ([i, j, k], f) = cells(p, self.limit);
+        let interior = |c: u32, n: usize| c >= 1 && (c as usize) + 2 < n;
+        if !(interior(i, self.dims[0]) && interior(j, self.dims[1]) && interior(k, self.dims[2])) {
+            let g = |a: Vec3A| self.value(p + a) - self.value(p - a);
+            return Vec3A::new(g(Vec3A::X), g(Vec3A::Y), g(Vec3A::Z)) * inv_two_spacing;
+        }
+        let (sy, sz) = (self.stride_y as isize, self.stride_z as isize);
+        let base = (i as usize + self.stride_y * j as usize + self.stride_z * k as usize) as isize;
+        let d = self.data;
+        // SAFETY: the cell is interior (1 ≤ i ≤ n − 3 per axis), so every offset below, at most
+        // one voxel outside the cell's corners, stays inside the grid.
+        let v = |o: isize| unsafe { d.get_unchecked((base + o) as usize).to_f32() };
+        let corners = [0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1];
+        let diff = |axis: isize| corners.map(|c| v(c + axis) - v(c - axis));
+        let (gx, gy, gz) = (diff(1), diff(sy), diff(sz));
+        let lerp8 = |c: [f32; 8]| {
+            let lo = Vec4::new(c[0], c[1], c[2], c[3]);
+            let hi = Vec4::new(c[4], c[5], c[6], c[7]);
+            let m = lo + (hi - lo) * f.z;
+            let (a, b) = (m.xy(), m.zw());
+            let n = a + (b - a) * f.y;
+            n.x + (n.y - n.x) * f.x
+        };
+        Vec3A::new(lerp8(gx), lerp8(gy), lerp8(gz)) * inv_two_spacing
+    }
+
     #[inline]
     fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3A, classify: &C) -> Vec4 {
         let (base, f) = self.locate(p);
