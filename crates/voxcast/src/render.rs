@@ -194,6 +194,24 @@ impl Renderer {
         &self.camera
     }
 
+    /// Moves the camera (and resizes the image) without redoing any per-volume or
+    /// per-transfer-function work: what a turntable or an interactive view needs.
+    pub fn set_view(
+        &mut self,
+        camera: crate::scene::CameraSpec,
+        width: u32,
+        height: u32,
+    ) -> Result<()> {
+        let mut scene = self.scene.clone();
+        scene.camera = camera;
+        scene.image.width = width;
+        scene.image.height = height;
+        scene.validate()?;
+        self.camera = place_camera(&scene, &self.volume)?;
+        self.scene = scene;
+        Ok(())
+    }
+
     /// Bytes held beyond the volume itself (prefilter coefficients, tables).
     pub fn extra_bytes(&self) -> usize {
         self.skipping

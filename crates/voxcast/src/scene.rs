@@ -56,6 +56,9 @@ pub struct VolumeSpec {
     /// Overrides the spacing read from the file (or the generator's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spacing: Option<[f64; 3]>,
+    /// Overrides the world position of grid point (0, 0, 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<[f64; 3]>,
 }
 
 /// The scene's `transfer_function`: a preset, explicit points, or a preset with overrides.
@@ -481,6 +484,7 @@ impl Scene {
                 dtype: Some("float32".into()),
                 fetch: None,
                 spacing: None,
+                origin: None,
             },
             transfer_function: TransferFunctionSpec {
                 preset: None,
@@ -734,14 +738,13 @@ impl Scene {
                 read_file(&path)?
             }
         };
-        match v.spacing {
-            None => Ok(volume),
-            Some(spacing) => {
-                let mut grid = *volume.grid();
-                grid.spacing = spacing;
-                volume.with_geometry(grid)
-            }
+        if v.spacing.is_none() && v.origin.is_none() {
+            return Ok(volume);
         }
+        let mut grid = *volume.grid();
+        grid.spacing = v.spacing.unwrap_or(grid.spacing);
+        grid.origin = v.origin.unwrap_or(grid.origin);
+        volume.with_geometry(grid)
     }
 }
 

@@ -25,6 +25,9 @@ pub enum Generator {
 }
 
 impl Generator {
+    /// The scene names of every generator.
+    pub const NAMES: [&'static str; 5] = ["marschner-lobb", "sphere", "blob", "box", "ramp"];
+
     /// Parses a scene's `volume.source` name; `None` for a file path.
     pub fn from_name(name: &str) -> Option<Generator> {
         Some(match name {
@@ -159,6 +162,13 @@ pub fn marschner_lobb(x: f64, y: f64, z: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_name_parses() {
+        for name in Generator::NAMES {
+            assert!(Generator::from_name(name).is_some(), "{name}");
+        }
+    }
 
     #[test]
     fn marschner_lobb_has_its_known_values_and_range() {

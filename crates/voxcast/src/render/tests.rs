@@ -25,6 +25,7 @@ fn scene(
             dtype: None,
             fetch: None,
             spacing: None,
+            origin: None,
         },
         transfer_function: tf,
         camera: Default::default(),
