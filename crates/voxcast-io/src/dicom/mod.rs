@@ -106,10 +106,13 @@ fn header(path: &Path) -> Result<Option<Header>> {
             scan::check(&m, path)?;
         }
     }
-    let Ok(obj) = OpenFileOptions::new()
-        .read_until(tags::PIXEL_DATA)
-        .open_file(path)
-    else {
+    // dicom-rs is third-party code on hostile bytes: a panic in it becomes an error here
+    let opened = std::panic::catch_unwind(|| {
+        OpenFileOptions::new()
+            .read_until(tags::PIXEL_DATA)
+            .open_file(path)
+    });
+    let Ok(Ok(obj)) = opened else {
         return Ok(None); // not DICOM (or unreadable as such): skipped
     };
     if obj
@@ -539,10 +542,21 @@ fn pixels(h: &Header, frame_bytes: usize) -> Result<Vec<u8>> {
     if ts.starts_with("1.2.840.10008.1.2.4.80") || ts.starts_with("1.2.840.10008.1.2.4.81") {
         return Err(Error::file(&h.path, "TransferSyntaxUID: JPEG-LS is not supported (its decoder, CharLS, is C++); convert the series, e.g. with gdcmconv --raw"));
     }
-    let px = obj
-        .decode_pixel_data()
-        .map_err(|e| Error::file(&h.path, format!("PixelData ({ts}): {e}")))?;
-    let data = px.data();
+    // the decoders of dicom-pixeldata 0.10 can panic on corrupt data (fuzzing found an
+    // out-of-bounds index in its RLE decoder): report that as a corrupt file
+    let decoded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        obj.decode_pixel_data().map(|px| px.into_data())
+    }));
+    let data = match decoded {
+        Ok(Ok(d)) => d,
+        Ok(Err(e)) => return Err(Error::file(&h.path, format!("PixelData ({ts}): {e}"))),
+        Err(_) => {
+            return Err(Error::file(
+                &h.path,
+                format!("PixelData ({ts}): corrupt compressed data (the decoder failed)"),
+            ))
+        }
+    };
     let need = frame_bytes * h.frames;
     if data.len() < need {
         return Err(Error::file(
@@ -556,7 +570,9 @@ fn pixels(h: &Header, frame_bytes: usize) -> Result<Vec<u8>> {
             ),
         ));
     }
-    Ok(data[..need].to_vec())
+    let mut data = data;
+    data.truncate(need);
+    Ok(data)
 }
 
 /// Clears bits above BitsStored (unsigned) or sign-extends from it (signed).
