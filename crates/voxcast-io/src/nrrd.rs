@@ -439,9 +439,13 @@ pub(crate) fn write(w: &mut dyn Write, v: &Volume, gzip: bool) -> Result<()> {
     h += "kinds: domain domain domain\nendian: little\n";
     h += &format!("encoding: {}\n", if gzip { "gzip" } else { "raw" });
     h += &format!(
-        "space origin: ({:?},{:?},{:?})\n\n",
+        "space origin: ({:?},{:?},{:?})\n",
         g.origin[0], g.origin[1], g.origin[2]
     );
+    // a comment pads the header so that raw voxels start 64-byte aligned: readers (voxcast
+    // included) can then memory-map them instead of copying
+    let pad = (64 - (h.len() + 3) % 64) % 64;
+    h += &format!("#{}\n\n", " ".repeat(pad));
     w.write_all(h.as_bytes()).map_err(werr)?;
     let bytes = le_bytes(v);
     if gzip {

@@ -469,3 +469,15 @@ fn large_raw_data_are_memory_mapped_and_equal_to_read() {
         assert_eq!(y.as_slice(), &v[..], "{name}");
     }
 }
+
+#[test]
+fn nrrd_writer_aligns_raw_voxels_for_memory_mapping() {
+    let d = tmpdir("align");
+    let v = oblique_volume(VoxelType::F64);
+    let p = d.join("a.nrrd");
+    write(&p, &v, &WriteOptions::default()).unwrap();
+    let b = std::fs::read(&p).unwrap();
+    let data = b.len() - v.bytes();
+    assert_eq!(data % 64, 0, "voxels start at {data}");
+    assert_eq!(&b[data - 2..data], b"\n\n");
+}
