@@ -1,6 +1,6 @@
 //! The real data sets fetched by `scripts/fetch-data` into `$VOXCAST_DATA`, checked against
-//! values recorded once from independent readers (nibabel 5, pynrrd 1, mrcfile 1.5,
-//! VTK 9, pydicom 3 / SimpleITK 2; see `tests/reference/record.py`). Each test skips (prints a
+//! values recorded once from independent readers (nibabel 5.5, pynrrd 1.1, mrcfile 1.5,
+//! VTK 9.7, pydicom 3.0 / SimpleITK 2.5; see `tests/reference/record*.py`). Each test skips (prints a
 //! note and passes) when its data set is absent, so the suite also runs offline.
 
 use std::path::PathBuf;
