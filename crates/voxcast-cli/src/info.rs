@@ -1,17 +1,19 @@
-//! `voxcast info`: what a scene's volume is — dims, spacing, type, value range, memory.
+//! `voxcast info`: what a volume is — dims, spacing, type, orientation, value range, a coarse
+//! histogram, memory — for a volume file or a scene's volume.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use serde_json::json;
+use voxcast::{with_voxels, Volume};
 
 use crate::overrides::Overrides;
 
 /// Arguments of `voxcast info`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Scene file (JSON).
-    pub scene: Option<PathBuf>,
+    /// A volume file, or a scene file (`.json`).
+    pub path: Option<PathBuf>,
     /// Describe the demo scene's volume.
     #[arg(long)]
     pub demo: bool,
@@ -20,48 +22,114 @@ pub struct Args {
     pub json: bool,
 }
 
+/// Counts of the finite values in `bins` equal bins over the value range.
+fn histogram(volume: &Volume, bins: usize) -> Vec<u64> {
+    let r = volume.range();
+    let span = r.span();
+    let mut counts = vec![0u64; bins];
+    with_voxels!(volume.data(), |v| {
+        for x in v {
+            let x = voxcast::volume::Voxel::to_f64(*x);
+            if x.is_finite() {
+                let b = (((x - r.min) / span) * bins as f64) as usize;
+                counts[b.min(bins - 1)] += 1;
+            }
+        }
+    });
+    counts
+}
+
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    let scene = crate::load_scene(args.scene.as_deref(), args.demo, &Overrides::default())?;
-    let volume = crate::load_volume(&scene)?;
+    let is_scene = args
+        .path
+        .as_deref()
+        .is_some_and(|p| p.extension().is_some_and(|e| e == "json"));
+    let (volume, source, format, orientation, affine, warnings) = if is_scene || args.demo {
+        let scene = crate::load_scene(args.path.as_deref(), args.demo, &Overrides::default())?;
+        let volume = crate::load_volume(&scene)?;
+        let g = *volume.grid();
+        let affine = voxcast_io::affine_lps(&g);
+        let orientation = voxcast_io::orientation_words(&g);
+        (
+            volume,
+            scene.volume.source.clone(),
+            "scene".to_string(),
+            orientation,
+            affine,
+            Vec::new(),
+        )
+    } else {
+        let path: &Path = args
+            .path
+            .as_deref()
+            .ok_or_else(|| anyhow::anyhow!("give a volume file, a scene file, or --demo"))?;
+        let file = voxcast_io::read(path, &voxcast_io::ReadOptions::default())?;
+        let (orientation, affine) = (file.orientation(), file.affine_lps());
+        (
+            std::sync::Arc::new(file.volume),
+            path.display().to_string(),
+            file.format.name().to_string(),
+            orientation,
+            affine,
+            file.warnings,
+        )
+    };
     let g = volume.grid();
     let r = volume.range();
     let mean = voxcast::volume::mean(&volume);
-    let (lo, hi) = g.bounds();
+    let hist = histogram(&volume, 16);
     if args.json {
         let doc = json!({
+            "source": source,
+            "format": format,
             "dims": g.dims,
             "spacing": g.spacing,
             "origin": g.origin,
             "dtype": volume.data().voxel_type().numpy_name(),
+            "affine_lps": affine,
+            "orientation": orientation,
             "min": r.min,
             "max": r.max,
             "mean": mean,
+            "histogram": hist,
             "bytes": volume.bytes(),
             "non_finite": volume.non_finite_count(),
-            "bounds": [lo.to_array(), hi.to_array()],
+            "warnings": warnings,
         });
         println!("{}", serde_json::to_string_pretty(&doc)?);
-    } else {
-        println!("source:   {}", scene.volume.source);
-        println!("dims:     {} × {} × {}", g.dims[0], g.dims[1], g.dims[2]);
+        return Ok(());
+    }
+    println!("source:      {source} ({format})");
+    println!("dims:        {} × {} × {}", g.dims[0], g.dims[1], g.dims[2]);
+    println!(
+        "spacing:     {} × {} × {}",
+        g.spacing[0], g.spacing[1], g.spacing[2]
+    );
+    println!("origin:      {:?} (LPS)", g.origin);
+    println!("orientation: {orientation}");
+    println!("type:        {}", volume.data().voxel_type());
+    println!("range:       {} .. {} (mean {mean:.6})", r.min, r.max);
+    if volume.non_finite_count() > 0 {
+        println!("non-finite:  {} voxels", volume.non_finite_count());
+    }
+    println!(
+        "memory:      {} bytes ({:.1} MiB, {} per voxel)",
+        volume.bytes(),
+        volume.bytes() as f64 / (1 << 20) as f64,
+        volume.data().voxel_type().size()
+    );
+    let peak = *hist.iter().max().unwrap_or(&1).max(&1);
+    println!("histogram:");
+    for (i, c) in hist.iter().enumerate() {
+        let lo = r.min + r.span() * i as f64 / hist.len() as f64;
         println!(
-            "spacing:  {} × {} × {}",
-            g.spacing[0], g.spacing[1], g.spacing[2]
+            "  {lo:>12.4} {:<40} {c}",
+            "#".repeat((c * 40 / peak) as usize)
         );
-        println!("origin:   {:?}", g.origin);
-        println!("bounds:   {:?} .. {:?}", lo.to_array(), hi.to_array());
-        println!("type:     {}", volume.data().voxel_type());
-        println!("range:    {} .. {} (mean {mean:.6})", r.min, r.max);
-        if volume.non_finite_count() > 0 {
-            println!("non-finite voxels: {}", volume.non_finite_count());
-        }
-        println!(
-            "memory:   {} bytes ({:.1} MiB, {} per voxel)",
-            volume.bytes(),
-            volume.bytes() as f64 / (1 << 20) as f64,
-            volume.data().voxel_type().size()
-        );
+    }
+    for w in warnings {
+        println!("warning:     {w}");
     }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `voxcast`: render, benchmark and inspect volume scenes from the command line.
 
 mod bench;
+mod convert;
 mod info;
 mod overrides;
 mod progress;
@@ -30,8 +31,10 @@ enum Command {
     Render(render::Args),
     /// Time frames of a scene after a warm-up.
     Bench(bench::Args),
-    /// Describe a scene's volume: dims, spacing, type, value range, memory.
+    /// Describe a volume file or a scene's volume: dims, spacing, type, orientation, values.
     Info(info::Args),
+    /// Convert a volume file to NRRD, NIfTI or NumPy (chosen by the output's extension).
+    Convert(convert::Args),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
         Command::Render(a) => render::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Info(a) => info::run(a),
+        Command::Convert(a) => convert::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -71,12 +75,13 @@ pub(crate) fn load_volume(scene: &Scene) -> Result<Arc<Volume>> {
     Ok(Arc::new(volume))
 }
 
-/// Reads a volume file (the formats of `voxcast-io`).
+/// Reads a volume file (every format of `voxcast-io`), printing its warnings.
 fn read_volume_file(path: &Path) -> voxcast::Result<Volume> {
-    Err(voxcast::Error::file(
-        path,
-        "volume files are read by voxcast-io, which this build lacks",
-    ))
+    let file = voxcast_io::read(path, &voxcast_io::ReadOptions::default())?;
+    for w in &file.warnings {
+        eprintln!("voxcast: warning: {}: {w}", path.display());
+    }
+    Ok(file.volume)
 }
 
 /// A path for a default output next to nothing: `<scene stem>.png` in the current directory.

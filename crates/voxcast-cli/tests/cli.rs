@@ -330,3 +330,54 @@ fn bad_scenes_name_the_key_and_fail_cleanly() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("/no/such/scene.json"));
 }
+
+#[test]
+fn convert_round_trips_and_info_reads_files() {
+    // A generated volume written by convert (from .npy written by numpy's layout rules),
+    // read back by info: same dims, type and values.
+    let npy = tmp("ramp.npy");
+    {
+        // [z, y, x] = [2, 3, 4] int16, C order: value = 100·z + 10·y + x.
+        let mut bytes = Vec::new();
+        let header = "{'descr': '<i2', 'fortran_order': False, 'shape': (2, 3, 4), }";
+        let mut h = header.to_string();
+        while (10 + h.len() + 1) % 64 != 0 {
+            h.push(' ');
+        }
+        h.push('\n');
+        bytes.extend_from_slice(b"\x93NUMPY\x01\x00");
+        bytes.extend_from_slice(&(h.len() as u16).to_le_bytes());
+        bytes.extend_from_slice(h.as_bytes());
+        for z in 0..2i16 {
+            for y in 0..3i16 {
+                for x in 0..4i16 {
+                    bytes.extend_from_slice(&(100 * z + 10 * y + x).to_le_bytes());
+                }
+            }
+        }
+        std::fs::write(&npy, bytes).unwrap();
+    }
+    for out in ["ramp.nrrd", "ramp.nii.gz"] {
+        let out = tmp(out);
+        let o = voxcast(&["convert", npy.to_str().unwrap(), out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let o = voxcast(&["info", out.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["dims"], serde_json::json!([4, 3, 2]), "{out:?}");
+        assert_eq!(v["dtype"], "int16");
+        assert_eq!(v["min"], 0.0);
+        assert_eq!(v["max"], 123.0);
+        let mean = (0..2)
+            .flat_map(|z| (0..3).flat_map(move |y| (0..4).map(move |x| 100 * z + 10 * y + x)))
+            .sum::<i32>() as f64
+            / 24.0;
+        assert!((v["mean"].as_f64().unwrap() - mean).abs() < 1e-9);
+        assert_eq!(v["affine_lps"].as_array().unwrap().len(), 4);
+    }
+    let refused = voxcast(&["convert", npy.to_str().unwrap(), npy.to_str().unwrap()]);
+    assert!(
+        !refused.status.success(),
+        "convert never overwrites its input"
+    );
+}
