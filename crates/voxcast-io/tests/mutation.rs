@@ -265,8 +265,8 @@ fn mutations_metaimage_vtk() {
 /// smaller files so the suite stays fast.
 #[test]
 fn mutations_real_files_when_present() {
-    let Some(root) = std::env::var_os("VOXCAST_DATA").map(std::path::PathBuf::from) else {
-        eprintln!("note: VOXCAST_DATA not set: real-file mutations skipped");
+    let Some(root) = common::data_root() else {
+        eprintln!("note: no data folder (VOXCAST_DATA): real-file mutations skipped");
         return;
     };
     let files = [
@@ -339,7 +339,7 @@ fn write_fuzz_seeds() {
         std::env::var_os("VOXCAST_FUZZ_SEEDS").expect("set VOXCAST_FUZZ_SEEDS"),
     );
     let mut seeds = common::all();
-    let root = std::env::var_os("VOXCAST_DATA").map(std::path::PathBuf::from);
+    let root = common::data_root();
     for f in [
         "dicom-small/CT_small.dcm",
         "dicom-small/MR_small_RLE.dcm",

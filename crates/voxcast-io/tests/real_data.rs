@@ -8,12 +8,14 @@ use std::path::PathBuf;
 use voxcast::VoxelType;
 use voxcast_io::{read, Format, ReadOptions, VolumeFile};
 
+mod common;
+
 fn data(rel: &str) -> Option<PathBuf> {
-    let Some(root) = std::env::var_os("VOXCAST_DATA") else {
-        eprintln!("note: VOXCAST_DATA not set: skipping {rel} (run scripts/fetch-data)");
+    let Some(root) = common::data_root() else {
+        eprintln!("note: no data folder (VOXCAST_DATA unset, no ~/.cache/voxcast/data): skipping {rel} (run scripts/fetch-data)");
         return None;
     };
-    let p = PathBuf::from(root).join(rel);
+    let p = root.join(rel);
     if !p.exists() {
         eprintln!(
             "note: {} absent: skipping (run scripts/fetch-data)",

@@ -506,3 +506,16 @@ pub fn nifti2() -> Vec<u8> {
     h.extend(f32_le(&values(DIMS)));
     h
 }
+
+/// The data folder of `scripts/fetch-data`: `$VOXCAST_DATA`, else
+/// `${XDG_CACHE_HOME:-~/.cache}/voxcast/data` when it exists.
+pub fn data_root() -> Option<PathBuf> {
+    if let Some(d) = std::env::var_os("VOXCAST_DATA") {
+        return Some(PathBuf::from(d));
+    }
+    let cache = std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
+    let d = cache.join("voxcast").join("data");
+    d.is_dir().then_some(d)
+}
