@@ -433,15 +433,15 @@ fn synthetic_volume(py: Python<'_>, volume_spec_json: &str) -> PyResult<NativeVo
     Ok(NativeVolume::owned(volume))
 }
 
-/// Reads a volume file with the engine's formats. Not available yet: this is where
-/// `voxcast_io::read(path)` plugs in once the `voxcast-io` crate is finished.
+/// Reads a volume file with the engine's formats (`voxcast-io`: NRRD, NIfTI, MetaImage,
+/// DICOM series, VTK, TIFF stacks, MRC, raw). `format` is the caller's guess, for messages.
 #[pyfunction]
-fn read_volume(path: PathBuf, format: &str) -> PyResult<NativeVolume> {
-    Err(PyOSError::new_err(format!(
-        "{}: reading {format} files needs voxcast-io, which this build of the voxcast Python package does not include yet \
-         (supported now: NumPy .npy; or read the file with another library and pass the array to voxcast.Volume)",
-        path.display()
-    )))
+fn read_volume(py: Python<'_>, path: PathBuf, format: &str) -> PyResult<NativeVolume> {
+    let _ = format;
+    let file = py
+        .detach(|| voxcast_io::read(&path, &voxcast_io::ReadOptions::default()))
+        .map_err(to_py)?;
+    Ok(NativeVolume::owned(file.volume))
 }
 
 /// The scene JSON of the built-in demo (Marschner–Lobb 128³, shaded shells).

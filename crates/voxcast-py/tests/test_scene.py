@@ -188,7 +188,7 @@ def test_bench_scenes_parse_and_bad_scene_files_raise(tmp_path):
         voxcast.Scene.from_json(tmp_path / "bad.json")
     (tmp_path / "file.json").write_text('{"volume": {"source": "ct.nii.gz"}, "transfer_function": {"preset": "ct-bone"}}')
     (tmp_path / "ct.nii.gz").write_bytes(b"")
-    with pytest.raises(OSError, match="NIfTI"):
+    with pytest.raises(OSError, match="ct.nii.gz"):
         voxcast.Scene.from_json(tmp_path / "file.json")
 
 

@@ -35,7 +35,7 @@ def test_renders_from_several_python_threads_agree(volume):
 
 
 def test_the_gil_is_released_while_rendering(volume):
-    scene = voxcast.Scene(volume, "marschner-lobb", width=192, height=192, step=0.25, shading=True)
+    scene = voxcast.Scene(volume, "marschner-lobb", width=256, height=256, step=0.1, shading=True, acceleration="none")
     start = time.perf_counter()
     scene.render(threads=1)
     duration = time.perf_counter() - start

@@ -205,7 +205,7 @@ def test_load_errors(tmp_path):
     with pytest.raises(FileNotFoundError):
         voxcast.load(tmp_path / "missing.npy")
     (tmp_path / "ct.nii.gz").write_bytes(b"\x1f\x8b not really")
-    with pytest.raises(OSError, match="NIfTI"):
+    with pytest.raises(OSError, match="ct.nii.gz"):
         voxcast.load(tmp_path / "ct.nii.gz")
     (tmp_path / "bad.npy").write_bytes(b"not numpy")
     with pytest.raises(OSError, match="bad.npy"):
@@ -213,3 +213,21 @@ def test_load_errors(tmp_path):
     np.save(tmp_path / "flat.npy", np.zeros((3, 3)))
     with pytest.raises(ValueError, match="3-D"):
         voxcast.load(tmp_path / "flat.npy")
+
+
+def test_load_reads_the_engine_formats(tmp_path):
+    """A volume converted to NRRD and NIfTI by the CLI loads back with the same voxels."""
+    import os
+    import subprocess
+
+    cli = os.environ.get("VOXCAST_CLI")
+    if not cli:
+        pytest.skip("VOXCAST_CLI not set (scripts/test-python sets it)")
+    a = (np.arange(4 * 5 * 6, dtype=np.int16).reshape(4, 5, 6) * 7 - 300).astype(np.int16)
+    np.save(tmp_path / "a.npy", a)
+    for name in ["a.nrrd", "a.nii.gz"]:
+        subprocess.run([cli, "convert", str(tmp_path / "a.npy"), str(tmp_path / name)], check=True, capture_output=True)
+        v = voxcast.load(tmp_path / name)
+        assert v.dtype == np.int16
+        assert v.shape == (4, 5, 6)
+        np.testing.assert_array_equal(v.to_numpy(), a)

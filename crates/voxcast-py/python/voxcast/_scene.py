@@ -22,7 +22,7 @@ PathLike = Union[str, "os.PathLike[str]"]
 
 #: `render` keys of the scene schema (besides `shading`).
 RENDER_KEYS = ("mode", "step", "interpolation", "iso_value", "classification", "compositing",
-               "early_termination", "jitter", "seed", "refinement")
+               "early_termination", "jitter", "seed", "refinement", "acceleration")
 #: `image` keys of the scene schema.
 IMAGE_KEYS = ("width", "height", "background", "composite_background")
 #: `render.shading` keys of the scene schema.
@@ -60,7 +60,7 @@ class Scene:
     is a keyword with the scene schema's name: image keys (``width``, ``height``,
     ``background``, ``composite_background``), render keys (``mode``, ``step``,
     ``interpolation``, ``iso_value``, ``classification``, ``compositing``,
-    ``early_termination``, ``jitter``, ``seed``, ``refinement``) and ``shading`` (True/False or
+    ``early_termination``, ``jitter``, ``seed``, ``refinement``, ``acceleration``) and ``shading`` (True/False or
     a dict of ``enabled``, ``ambient``, ``diffuse``, ``specular``, ``shininess``, ``light``,
     ``light_direction``). Options not given take the engine's defaults. The engine checks the
     scene on construction and on every change (``ValueError`` naming the key). Options are also

@@ -17,7 +17,7 @@ DTYPES = ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "flo
 Triple = Tuple[float, float, float]
 PathLike = Union[str, "os.PathLike[str]"]
 
-# File suffixes and the format names the error messages use until voxcast-io is bound.
+# File suffixes and the format names used in messages about files.
 _FORMATS = (
     (".nii.gz", "NIfTI"), (".nii", "NIfTI"), (".hdr", "NIfTI/Analyze"), (".img", "NIfTI/Analyze"),
     (".nrrd", "NRRD"), (".nhdr", "NRRD"), (".mha", "MetaImage"), (".mhd", "MetaImage"),
@@ -247,8 +247,9 @@ def load(path: PathLike, *, spacing: Optional[Any] = None, mmap: bool = True) ->
 
     ``.npy`` is read here with numpy (memory-mapped when ``mmap``: the engine then reads the
     file's pages directly, no copy). Every other format goes to the engine's file readers
-    (``voxcast-io``), which this build does not include yet: they raise ``OSError`` naming the
-    format. ``spacing`` (x, y, z) overrides the file's own (``.npy`` has none: 1, 1, 1).
+    (``voxcast-io``: NRRD, NIfTI, MetaImage, DICOM folders, VTK, TIFF stacks, MRC); a broken
+    file raises ``OSError`` naming the file and the fault. ``spacing`` (x, y, z) overrides the
+    file's own (``.npy`` has none: 1, 1, 1).
     """
     p = Path(os.fspath(path))
     if not p.exists():
