@@ -291,7 +291,7 @@ fn mutations_real_files_when_present() {
             .unwrap()
             .to_string_lossy()
             .to_string();
-        run(&name, &bytes, 40, 7, Duration::from_secs(10));
+        run(&name, &bytes, 200, 7, Duration::from_secs(10));
         done += 1;
     }
     eprintln!("real-file mutations on {done} files");

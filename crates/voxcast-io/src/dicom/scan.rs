@@ -33,9 +33,22 @@ pub(crate) fn check(b: &[u8], path: &Path) -> Result<()> {
     let lie = |tag: (u16, u16), len: u64, left: usize| {
         Error::file(path, format!("DICOM element ({:04X},{:04X}) claims {len} bytes, only {left} follow (corrupt or hostile file)", tag.0, tag.1))
     };
-    // file meta group: always explicit VR little endian
+    // file meta group: always explicit VR little endian. dicom-rs ends it where its group
+    // length (0002,0000) says, so the walk does too (else at the first other group).
+    let mut meta_end = usize::MAX;
+    if p + 12 <= b.len()
+        && u16le(p) == 0x0002
+        && u16le(p + 2) == 0x0000
+        && &b[p + 4..p + 6] == b"UL"
+    {
+        let gl = u32le(p + 8) as usize;
+        if gl > b.len() - (p + 12) {
+            return Err(lie((0x0002, 0x0000), gl as u64, b.len() - (p + 12)));
+        }
+        meta_end = p + 12 + gl;
+    }
     let mut ts = String::new();
-    while p + 8 <= b.len() && u16le(p) == 0x0002 {
+    while p + 8 <= b.len() && p < meta_end && u16le(p) == 0x0002 {
         let tag = (0x0002, u16le(p + 2));
         let vr = [b[p + 4], b[p + 5]];
         let (len, hdr) = if SHORT.contains(&&vr) {
@@ -56,12 +69,39 @@ pub(crate) fn check(b: &[u8], path: &Path) -> Result<()> {
         }
         p = start + len as usize;
     }
+    if meta_end != usize::MAX {
+        p = meta_end;
+    }
     let (explicit, big) = match ts.as_str() {
         "1.2.840.10008.1.2" => (false, false),
         "1.2.840.10008.1.2.2" => (true, true),
-        "1.2.840.10008.1.2.1.99" => return Ok(()), // deflated: the lengths are inside the stream
+        "1.2.840.10008.1.2.1.99" => {
+            // deflated: walk the inflated data set (bounded: deflate expands ≤ ~1032:1)
+            let mut inflated = Vec::new();
+            let limit = (b.len() - p) as u64 * 1100 + 4096;
+            let mut z = std::io::Read::take(flate2::read::DeflateDecoder::new(&b[p..]), limit);
+            std::io::Read::read_to_end(&mut z, &mut inflated)
+                .map_err(|e| Error::file(path, format!("DICOM deflated data set: {e}")))?;
+            return walk(&inflated, 0, true, false, path);
+        }
         _ => (true, false),
     };
+    walk(b, p, explicit, big, path)
+}
+
+/// Walks data set elements from `p` to the end of `b`.
+fn walk(b: &[u8], mut p: usize, explicit: bool, big: bool, path: &Path) -> Result<()> {
+    let lie = |tag: (u16, u16), len: u64, left: usize| {
+        Error::file(
+            path,
+            format!(
+                "DICOM element ({:04X},{:04X}) claims {len} bytes, only {left} follow (corrupt or hostile file)",
+                tag.0, tag.1
+            ),
+        )
+    };
+    let u16le = |p: usize| u16::from_le_bytes([b[p], b[p + 1]]);
+    let u32le = |p: usize| u32::from_le_bytes([b[p], b[p + 1], b[p + 2], b[p + 3]]);
     let r16 = |p: usize| {
         if big {
             u16::from_be_bytes([b[p], b[p + 1]])
