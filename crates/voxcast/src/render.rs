@@ -254,6 +254,7 @@ impl Renderer {
             length: (t1 - t0) as f32,
             view: ray.direction.as_vec3a(),
             offset,
+            random: r.seed ^ ((x as u64) << 32 | y as u64).wrapping_mul(0xd1b5_4a32_d192_ed03),
         })
     }
 
@@ -309,6 +310,12 @@ impl Renderer {
                 .iso_value
                 .map_or(0.0, |v| self.tf.to_data(v, range) as f32),
             refinement: r.refinement,
+            roulette: r.acceleration.rr.then(|| {
+                (
+                    1.0 - r.roulette_threshold as f32,
+                    r.roulette_survival as f32,
+                )
+            }),
         }
     }
 

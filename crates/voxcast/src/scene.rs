@@ -302,6 +302,11 @@ pub struct RenderSpec {
     pub refinement: Refinement,
     /// Which acceleration techniques are on (`"default"`, `"none"`, or a list).
     pub acceleration: Acceleration,
+    /// Russian roulette (`rr`): once accumulated opacity passes this, rays play roulette.
+    pub roulette_threshold: f64,
+    /// Russian roulette: the probability a ray survives each roulette (its later light is
+    /// divided by it, so the expected image is unchanged).
+    pub roulette_survival: f64,
 }
 
 /// The acceleration techniques a render uses (scene key `render.acceleration`, flag
@@ -312,6 +317,8 @@ pub struct Acceleration {
     pub ert: bool,
     /// `ess`: content-based empty-space skipping over macrocells with a 3D DDA (lossless).
     pub ess: bool,
+    /// `rr`: Russian roulette termination [DH92] (unbiased: noisy per frame, exact on average).
+    pub rr: bool,
 }
 
 impl Acceleration {
@@ -319,18 +326,24 @@ impl Acceleration {
     pub const DEFAULT: Acceleration = Acceleration {
         ert: true,
         ess: true,
+        rr: false,
     };
     /// The plain ray caster: no skipping, no termination.
     pub const NONE: Acceleration = Acceleration {
         ert: false,
         ess: false,
+        rr: false,
     };
     /// Technique names, with what each does.
-    pub const TECHNIQUES: [(&'static str, &'static str); 2] = [
+    pub const TECHNIQUES: [(&'static str, &'static str); 3] = [
         ("ert", "early ray termination at render.early_termination"),
         (
             "ess",
             "empty-space skipping: macrocell occupancy walked by a 3D DDA",
+        ),
+        (
+            "rr",
+            "Russian roulette past render.roulette_threshold, survival render.roulette_survival",
         ),
     ];
 
@@ -350,6 +363,7 @@ impl Acceleration {
             match name {
                 "ert" => a.ert = true,
                 "ess" => a.ess = true,
+                "rr" => a.rr = true,
                 "default" => {
                     a.ert = true;
                     a.ess = true;
@@ -377,6 +391,9 @@ impl Acceleration {
         }
         if self.ess {
             v.push("ess");
+        }
+        if self.rr {
+            v.push("rr");
         }
         v
     }
@@ -435,6 +452,8 @@ impl Default for RenderSpec {
             seed: 0,
             refinement: Refinement::Secant,
             acceleration: Acceleration::DEFAULT,
+            roulette_threshold: 0.9,
+            roulette_survival: 0.5,
         }
     }
 }
@@ -554,6 +573,18 @@ impl Scene {
             return Err(Error::invalid(
                 "render.early_termination",
                 format!("must be in (0, 1] (1 = off), got {}", r.early_termination),
+            ));
+        }
+        if !(r.roulette_threshold > 0.0 && r.roulette_threshold < 1.0) {
+            return Err(Error::invalid(
+                "render.roulette_threshold",
+                format!("must be in (0, 1), got {}", r.roulette_threshold),
+            ));
+        }
+        if !(r.roulette_survival > 0.0 && r.roulette_survival <= 1.0) {
+            return Err(Error::invalid(
+                "render.roulette_survival",
+                format!("must be in (0, 1], got {}", r.roulette_survival),
             ));
         }
         if r.mode == Mode::Isosurface {

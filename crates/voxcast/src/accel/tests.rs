@@ -27,6 +27,7 @@ const ISO: &str = include_str!("../../../../bench/scenes/ml41-iso.json");
 const ESS_ONLY: Acceleration = Acceleration {
     ert: false,
     ess: true,
+    rr: false,
 };
 
 #[test]
@@ -135,7 +136,63 @@ fn acceleration_names_parse() {
         s.acceleration,
         Acceleration {
             ert: true,
-            ess: false
+            ess: false,
+            rr: false
         }
+    );
+}
+
+#[test]
+fn russian_roulette_is_unbiased() {
+    // The mean of n roulette renders (different seeds, same sample positions) converges to the
+    // render without termination, its error falling like 1/√n.
+    let mut s = load(include_str!("../../../../bench/scenes/ml41-trilinear.json"));
+    s.image.width = 24;
+    s.image.height = 24;
+    s.render.step = 0.5;
+    s.render.roulette_threshold = 0.5;
+    s.render.roulette_survival = 0.5;
+    let reference = render(&s, Acceleration::NONE);
+    let rr = Acceleration {
+        ert: false,
+        ess: false,
+        rr: true,
+    };
+    let mut sum = vec![glam::Vec4::ZERO; reference.image.pixels.len()];
+    let mut errors = Vec::new();
+    let mut samples = 0;
+    for n in 1..=256u64 {
+        let mut si = s.clone();
+        si.render.seed = n;
+        let f = render(&si, rr);
+        samples += f.samples;
+        for (acc, p) in sum.iter_mut().zip(&f.image.pixels) {
+            *acc += *p;
+        }
+        if n.is_power_of_two() && n >= 4 {
+            let mse: f64 = sum
+                .iter()
+                .zip(&reference.image.pixels)
+                .map(|(a, r)| ((*a / n as f32 - *r).length_squared()) as f64)
+                .sum::<f64>()
+                / sum.len() as f64;
+            errors.push((n, mse.sqrt()));
+        }
+    }
+    assert!(
+        samples / 256 < reference.samples * 9 / 10,
+        "roulette saves samples: {} vs {}",
+        samples / 256,
+        reference.samples
+    );
+    let (first, last) = (errors[0], errors[errors.len() - 1]);
+    // 4 → 256 renders: 1/√n predicts a factor 8; allow noise down to a factor 4.
+    assert!(
+        last.1 < first.1 / 4.0,
+        "error should fall like 1/√n: {errors:?}"
+    );
+    assert!(
+        errors.windows(2).all(|w| w[1].1 < w[0].1 * 1.1),
+        "error keeps falling: {errors:?}"
     );
 }

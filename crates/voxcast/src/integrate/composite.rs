@@ -5,7 +5,7 @@ use std::ops::ControlFlow;
 
 use glam::{Vec3A, Vec4};
 
-use super::{Integrator, Lattice, RayInput, Scratch};
+use super::{uniform, Integrator, Lattice, RayInput, Scratch};
 use crate::interval::{Interval, IntervalIterator};
 use crate::sample::Field;
 use crate::scene::Compositing;
@@ -86,6 +86,7 @@ impl Integrator<'_> {
                 // sums, but the loop-carried chain is one multiply instead of three operations.
                 let mut colour = Vec4::ZERO;
                 let mut transmittance = 1.0f32;
+                let mut draws = 0u64;
                 let floor = 1.0 - self.termination;
                 let step = lattice.step;
                 // Full segments sit at base + k·Δp: one multiply-add per sample, exact in k.
@@ -114,6 +115,18 @@ impl Integrator<'_> {
                             *samples += (k - range.start + 1) as u64;
                             return ControlFlow::Break(());
                         }
+                        if let Some((below, survival)) = self.roulette {
+                            if transmittance < below {
+                                // [DH92]: survive with probability p and carry 1/p of the light
+                                // from here on, so the expectation is the full integral.
+                                draws += 1;
+                                if uniform(input.random, draws) >= survival {
+                                    *samples += (k - range.start + 1) as u64;
+                                    return ControlFlow::Break(());
+                                }
+                                transmittance /= survival;
+                            }
+                        }
                     }
                     if range.end > full_end {
                         let (t, len) = lattice.sample(lattice.full);
@@ -137,7 +150,9 @@ impl Integrator<'_> {
                         ControlFlow::Continue(())
                     }
                 });
-                acc = Vec4::new(colour.x, colour.y, colour.z, 1.0 - transmittance);
+                // colour.w = Σ T·αₛ is 1 − T without roulette, and with it the unbiased estimate
+                // of the opacity (1 − T_true would be biased low for rays that stopped).
+                acc = colour;
             }
             Compositing::BackToFront => {
                 scratch.intervals.clear();

@@ -114,6 +114,18 @@ pub struct Integrator<'a> {
     pub iso_value: f32,
     /// Isosurface refinement.
     pub refinement: Refinement,
+    /// Russian roulette: (transmittance below which rays play, survival probability).
+    pub roulette: Option<(f32, f32)>,
+}
+
+/// A uniform number in [0, 1) from a ray's stream: splitmix64 of (seed, draw).
+#[inline]
+pub fn uniform(seed: u64, draw: u64) -> f32 {
+    let mut z = seed.wrapping_add(draw.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    (z >> 40) as f32 / (1u64 << 24) as f32
 }
 
 /// Gradient-magnitude opacity modulation [Lev88] as a table over normalized magnitude.
@@ -168,6 +180,8 @@ pub struct RayInput {
     pub view: Vec3A,
     /// Sample offset within each segment, [0, 1).
     pub offset: f32,
+    /// Seed of this ray's random stream (Russian roulette), fixed per (scene seed, pixel).
+    pub random: u64,
 }
 
 /// Reusable per-thread storage, so no ray allocates.
