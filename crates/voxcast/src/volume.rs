@@ -84,9 +84,11 @@ impl fmt::Display for VoxelType {
 }
 
 /// A scalar type voxels can be stored in; converts to `f32` for reconstruction.
-pub trait Voxel: Copy + Send + Sync + 'static {
+pub trait Voxel: Copy + PartialOrd + Send + Sync + 'static {
     /// The tag of this type.
     const TYPE: VoxelType;
+    /// False for NaN and infinities (always true for integers).
+    fn is_finite(self) -> bool;
     /// The value as `f32` (exact for 8/16-bit integers).
     fn to_f32(self) -> f32;
     /// The value as `f64`, for statistics.
@@ -94,9 +96,14 @@ pub trait Voxel: Copy + Send + Sync + 'static {
 }
 
 macro_rules! impl_voxel {
-    ($t:ty, $tag:ident) => {
+    ($t:ty, $tag:ident, $finite:expr) => {
         impl Voxel for $t {
             const TYPE: VoxelType = VoxelType::$tag;
+            #[inline(always)]
+            fn is_finite(self) -> bool {
+                let finite: fn($t) -> bool = $finite;
+                finite(self)
+            }
             #[inline(always)]
             fn to_f32(self) -> f32 {
                 self as f32
@@ -108,14 +115,14 @@ macro_rules! impl_voxel {
         }
     };
 }
-impl_voxel!(u8, U8);
-impl_voxel!(i8, I8);
-impl_voxel!(u16, U16);
-impl_voxel!(i16, I16);
-impl_voxel!(u32, U32);
-impl_voxel!(i32, I32);
-impl_voxel!(f32, F32);
-impl_voxel!(f64, F64);
+impl_voxel!(u8, U8, |_| true);
+impl_voxel!(i8, I8, |_| true);
+impl_voxel!(u16, U16, |_| true);
+impl_voxel!(i16, I16, |_| true);
+impl_voxel!(u32, U32, |_| true);
+impl_voxel!(i32, I32, |_| true);
+impl_voxel!(f32, F32, f32::is_finite);
+impl_voxel!(f64, F64, f64::is_finite);
 
 /// Shared, immutable voxel storage: a `Vec`, a memory map or a foreign buffer.
 #[derive(Clone)]
@@ -243,7 +250,7 @@ pub struct Grid {
     pub spacing: [f64; 3],
     /// World position of grid point (0, 0, 0).
     pub origin: [f64; 3],
-    /// Columns are the world directions of the i, j, k axes (unit vectors); identity for
+    /// `direction[a]` is the world (LPS) unit vector of grid axis a (i, j, k); identity for
     /// synthetic data. Rendering works along the grid axes (see the scene schema); this is
     /// kept for orientation-aware views and for writing files back.
     pub direction: [[f64; 3]; 3],
@@ -476,16 +483,35 @@ impl_into!(f32, F32);
 impl_into!(f64, F64);
 
 fn value_range<T: Voxel>(v: &[T]) -> (Option<ValueRange>, usize) {
+    use rayon::prelude::*;
+    // Chunks in parallel, compared in the native type: a 512×512×300 int16 volume scans in
+    // milliseconds instead of converting every voxel to f64.
+    let partial: Vec<(Option<(T, T)>, usize)> = v
+        .par_chunks(1 << 16)
+        .map(|chunk| {
+            let mut range: Option<(T, T)> = None;
+            let mut bad = 0usize;
+            for &x in chunk {
+                if !x.is_finite() {
+                    bad += 1;
+                    continue;
+                }
+                range = Some(match range {
+                    None => (x, x),
+                    Some((lo, hi)) => (if x < lo { x } else { lo }, if x > hi { x } else { hi }),
+                });
+            }
+            (range, bad)
+        })
+        .collect();
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     let mut bad = 0usize;
-    for x in v {
-        let x = x.to_f64();
-        if x.is_finite() {
-            lo = lo.min(x);
-            hi = hi.max(x);
-        } else {
-            bad += 1;
+    for (range, b) in partial {
+        bad += b;
+        if let Some((l, h)) = range {
+            lo = lo.min(l.to_f64());
+            hi = hi.max(h.to_f64());
         }
     }
     if lo <= hi {
