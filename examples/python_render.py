@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
 """Render volumes from Python with voxcast: a numpy array, the built-in Marschner–Lobb signal,
-and (once file formats land, or today from a .npy file) a real data set.
+and a real data set (the chest CT of `scripts/fetch-data ct-chest`, or any VOLUME file).
 
-    python examples/python_render.py [VOLUME.npy] [--out DIR]
+    python examples/python_render.py [VOLUME] [--out DIR]
 
 Writes into DIR (default ./out): array.png (a numpy-made volume, MIP), ml.png (Marschner–Lobb,
-shaded shells), ml-turntable.gif (with Pillow), and file.png + file.json for VOLUME.npy.
+shaded shells), ml-turntable.gif (with Pillow), and file.png + file.json for the real volume:
+VOLUME (any format voxcast reads: NIfTI, NRRD, DICOM folder, .npy, ...) or, when none is given,
+the fetched ct-chest CT ($VOXCAST_DATA/ct-chest/example_ct.nii.gz).
 """
 
 import argparse
@@ -18,7 +20,7 @@ import voxcast
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("volume", nargs="?", help="a .npy volume indexed [z, y, x] (e.g. CT in Hounsfield units)")
+    p.add_argument("volume", nargs="?", help="a volume file (NIfTI, NRRD, DICOM folder, .npy [z, y, x], ...)")
     p.add_argument("--out", default="out")
     a = p.parse_args()
     out = Path(a.out)
@@ -50,15 +52,23 @@ def main():
     except ImportError as e:
         print("no GIF:", e)
 
-    # 3. A real data set from a .npy file (memory-mapped: the engine reads the file's pages).
-    if a.volume:
-        data = voxcast.load(a.volume)
+    # 3. A real data set: a file of any supported format, by default the fetched chest CT.
+    import os
+
+    data_dir = Path(os.environ.get("VOXCAST_DATA", Path.home() / ".cache" / "voxcast" / "data"))
+    path = a.volume or data_dir / "ct-chest" / "example_ct.nii.gz"
+    if Path(path).exists():
+        data = voxcast.load(path)
         lo, hi = data.range
         tf = voxcast.TransferFunction.preset("ct-bone") if lo < -500 else "grayscale"
-        scene = voxcast.Scene(data, tf, shading=True, width=512, height=512)
+        # The CT is viewed from the front (anterior is −y in its grid), head up (+z).
+        camera = voxcast.Camera.orbit(direction=(0.3, -1.0, 0.35), distance_factor=1.6)
+        scene = voxcast.Scene(data, tf, camera=camera, shading=True, width=512, height=512)
         scene.save(out / "file.png")
         scene.to_json(out / "file.json")
         print("file.png", data)
+    else:
+        print(f"no real volume: {path} is missing (run scripts/fetch-data ct-chest)")
 
 
 if __name__ == "__main__":
