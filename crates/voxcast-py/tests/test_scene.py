@@ -2,6 +2,7 @@
 display hooks, turntables, errors."""
 
 import json
+from pathlib import Path
 import sys
 
 import numpy as np
@@ -175,8 +176,12 @@ def test_numpy_volume_json_placeholder(tmp_path):
 
 
 def test_bench_scenes_parse_and_bad_scene_files_raise(tmp_path):
+    import os
+
+    data = Path(os.environ.get("VOXCAST_DATA") or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "voxcast" / "data")
     for path in sorted((REPO / "bench" / "scenes").glob("*.json")):
-        if "fetch" in json.loads(path.read_text())["volume"]:
+        volume = json.loads(path.read_text())["volume"]
+        if "fetch" in volume and not (data / volume["fetch"] / volume["source"]).exists():
             with pytest.raises(FileNotFoundError, match="fetch-data"):
                 voxcast.Scene.from_json(path)
         else:
