@@ -45,6 +45,10 @@ pub struct Overrides {
     /// perspective | orthographic.
     #[arg(long)]
     pub projection: Option<String>,
+    /// A patient-space view for oriented files: anterior | posterior | left | right |
+    /// superior | inferior.
+    #[arg(long)]
+    pub view: Option<String>,
     /// Early ray termination threshold (1 = off).
     #[arg(long)]
     pub ert: Option<f64>,
@@ -161,6 +165,9 @@ impl Overrides {
         }
         if let Some(v) = &self.projection {
             c.projection = schema_value("projection", v)?;
+        }
+        if let Some(v) = &self.view {
+            c.view = Some(schema_value("view", v)?);
         }
         if let Some(p) = &self.preset {
             scene.transfer_function = voxcast::scene::TransferFunctionSpec {

@@ -414,17 +414,28 @@ fn place_camera(scene: &Scene, volume: &Volume) -> Result<Camera> {
     let (lo, hi) = volume.grid().bounds();
     let centre = (lo + hi) * 0.5;
     let diagonal = (hi - lo).length();
-    let up = DVec3::from(c.up);
+    // Rendering happens along the grid axes; a patient-space view is taken back into them
+    // through the (orthonormal) direction matrix: grid component a = direction[a] · v.
+    let (direction, up) = match c.view {
+        None => (DVec3::from(c.direction), DVec3::from(c.up)),
+        Some(view) => {
+            let (d, u) = view.lps();
+            let axes = volume.grid().direction.map(DVec3::from);
+            let to_grid = |v: [f64; 3]| {
+                DVec3::new(
+                    axes[0].dot(v.into()),
+                    axes[1].dot(v.into()),
+                    axes[2].dot(v.into()),
+                )
+            };
+            (to_grid(d), to_grid(u))
+        }
+    };
     let target = c.target.map_or(centre, DVec3::from);
     let eye = match c.eye {
         Some(e) => DVec3::from(e),
         None => {
-            let d = orbit(
-                DVec3::from(c.direction).normalize(),
-                up,
-                c.azimuth,
-                c.elevation,
-            );
+            let d = orbit(direction.normalize(), up, c.azimuth, c.elevation);
             target + d * c.distance_factor * diagonal
         }
     };

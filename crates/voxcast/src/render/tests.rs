@@ -554,3 +554,34 @@ fn preintegration_removes_slab_artifacts_at_coarse_steps() {
         "pre-integrated {pre:.1} dB vs post {post:.1} dB against the fine render"
     );
 }
+
+#[test]
+fn patient_views_follow_the_volume_orientation() {
+    use crate::scene::PatientView;
+    let mut s = scene("sphere", 9, grey_ramp(), RenderSpec::default(), 16);
+    s.camera.view = Some(PatientView::Anterior);
+    let volume = s.load_volume(&|_| unreachable!()).unwrap();
+    // Identity orientation: anterior is −y (LPS), head (+z) up.
+    let r = Renderer::new(&s, Arc::new(volume.clone()), 1).unwrap();
+    assert!(
+        r.camera().eye.y < -1.0 && r.camera().eye.x.abs() < 1e-9,
+        "{:?}",
+        r.camera().eye
+    );
+    assert!((r.camera().up - DVec3::Z).length() < 1e-9);
+    // A grid whose i and j axes point right and anterior (RAS-like): anterior is +j.
+    let mut grid = *volume.grid();
+    grid.direction = [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]];
+    let flipped = volume.with_geometry(grid).unwrap();
+    let r = Renderer::new(&s, Arc::new(flipped.clone()), 1).unwrap();
+    assert!(r.camera().eye.y > 1.0, "{:?}", r.camera().eye);
+    // Superior: from above the head, anterior (+j here) up the image.
+    s.camera.view = Some(PatientView::Superior);
+    let r = Renderer::new(&s, Arc::new(flipped), 1).unwrap();
+    assert!(
+        r.camera().eye.z > 1.0 && (r.camera().up - DVec3::Y).length() < 1e-9,
+        "{:?} {:?}",
+        r.camera().eye,
+        r.camera().up
+    );
+}

@@ -161,6 +161,44 @@ pub struct CameraSpec {
     pub azimuth: f64,
     /// Orbit: degrees towards `up`, applied after the azimuth.
     pub elevation: f64,
+    /// A named view in patient space (replaces `direction` and `up`): the camera sits on that
+    /// side of the patient, using the volume's orientation (its direction matrix, LPS).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub view: Option<PatientView>,
+}
+
+/// Where the camera looks from, in the patient's frame (radiological naming).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PatientView {
+    /// From the front (the patient's face towards the viewer), head up.
+    Anterior,
+    /// From the back, head up.
+    Posterior,
+    /// From the patient's left side, head up.
+    Left,
+    /// From the patient's right side, head up.
+    Right,
+    /// From above the head, anterior up.
+    Superior,
+    /// From below the feet, anterior up.
+    Inferior,
+}
+
+impl PatientView {
+    /// (from the centre towards the eye, image up), in LPS patient coordinates.
+    pub fn lps(self) -> ([f64; 3], [f64; 3]) {
+        const S: [f64; 3] = [0.0, 0.0, 1.0];
+        const A: [f64; 3] = [0.0, -1.0, 0.0];
+        match self {
+            PatientView::Anterior => (A, S),
+            PatientView::Posterior => ([0.0, 1.0, 0.0], S),
+            PatientView::Left => ([1.0, 0.0, 0.0], S),
+            PatientView::Right => ([-1.0, 0.0, 0.0], S),
+            PatientView::Superior => (S, A),
+            PatientView::Inferior => ([0.0, 0.0, -1.0], A),
+        }
+    }
 }
 
 impl Default for CameraSpec {
@@ -175,6 +213,7 @@ impl Default for CameraSpec {
             target: None,
             azimuth: 0.0,
             elevation: 0.0,
+            view: None,
         }
     }
 }
