@@ -164,7 +164,10 @@ impl Renderer {
             Mode::Isosurface => Visibility::Iso(self.integrator().iso_value),
             _ => Visibility::Opacity(&self.lut),
         };
-        let occupancy = self.pool.install(|| Occupancy::build(&cells, visibility));
+        let mut occupancy = self.pool.install(|| Occupancy::build(&cells, visibility));
+        if r.acceleration.proximity {
+            occupancy = occupancy.with_distances();
+        }
         Some((cells, occupancy))
     }
 

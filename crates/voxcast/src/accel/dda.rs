@@ -1,5 +1,6 @@
 //! The skipping interval iterator: a 3D DDA [Amanatides–Woo] over the macrocell grid that
-//! hands out the runs of occupied blocks a ray crosses.
+//! hands out the runs of occupied blocks a ray crosses; with proximity clouds [CS94] it jumps
+//! across empty space in one step per distance-map entry instead of one per block.
 
 use std::ops::ControlFlow;
 
@@ -11,10 +12,66 @@ use crate::interval::{IndexRay, Interval, IntervalIterator};
 /// Stretches that the widening makes touch are merged, so no sample is handed out twice.
 #[derive(Clone, Copy, Debug)]
 pub struct SkipIntervals<'a> {
-    /// Visible blocks.
+    /// Visible blocks (and, for proximity clouds, their distance map).
     pub occupancy: &'a Occupancy,
     /// World distance added before and after each occupied run.
     pub margin: f32,
+}
+
+/// The DDA's state at one block: its coordinates and the distances to the next face per axis.
+struct Walker {
+    cell: [i64; 3],
+    step: [i64; 3],
+    t_max: [f32; 3],
+    t_delta: [f32; 3],
+}
+
+impl Walker {
+    /// Starts the walk at distance `t` along `ray`.
+    fn at(ray: &IndexRay, t: f32, blocks: [usize; 3]) -> Walker {
+        let b = BLOCK as f32;
+        let p = ray.at(t);
+        let mut w = Walker {
+            cell: [0; 3],
+            step: [0; 3],
+            t_max: [f32::INFINITY; 3],
+            t_delta: [f32::INFINITY; 3],
+        };
+        for a in 0..3 {
+            let c = ((p[a] / b).floor() as i64).clamp(0, blocks[a] as i64 - 1);
+            w.cell[a] = c;
+            let d = ray.direction[a];
+            if d > 0.0 {
+                w.step[a] = 1;
+                w.t_delta[a] = b / d;
+                w.t_max[a] = t + ((c + 1) as f32 * b - p[a]) / d;
+            } else if d < 0.0 {
+                w.step[a] = -1;
+                w.t_delta[a] = -b / d;
+                w.t_max[a] = t + (c as f32 * b - p[a]) / d;
+            }
+        }
+        w
+    }
+
+    /// Where the ray leaves the cube of blocks within `radius` (Chebyshev) of the current one.
+    fn cube_exit(&self, ray: &IndexRay, t: f32, radius: i64) -> f32 {
+        let b = BLOCK as f32;
+        let p = ray.at(t);
+        let mut exit = f32::INFINITY;
+        for a in 0..3 {
+            let d = ray.direction[a];
+            let bound = if d > 0.0 {
+                (self.cell[a] + radius + 1) as f32 * b
+            } else if d < 0.0 {
+                (self.cell[a] - radius) as f32 * b
+            } else {
+                continue;
+            };
+            exit = exit.min(t + (bound - p[a]) / d);
+        }
+        exit
+    }
 }
 
 impl IntervalIterator for SkipIntervals<'_> {
@@ -25,26 +82,6 @@ impl IntervalIterator for SkipIntervals<'_> {
         mut visit: V,
     ) -> ControlFlow<()> {
         let blocks = self.occupancy.blocks;
-        let b = BLOCK as f32;
-        let p0 = ray.at(span.t0);
-        let mut cell = [0i64; 3];
-        let mut step = [0i64; 3];
-        let mut t_max = [f32::INFINITY; 3];
-        let mut t_delta = [f32::INFINITY; 3];
-        for a in 0..3 {
-            let c = ((p0[a] / b).floor() as i64).clamp(0, blocks[a] as i64 - 1);
-            cell[a] = c;
-            let d = ray.direction[a];
-            if d > 0.0 {
-                step[a] = 1;
-                t_delta[a] = b / d;
-                t_max[a] = span.t0 + ((c + 1) as f32 * b - p0[a]) / d;
-            } else if d < 0.0 {
-                step[a] = -1;
-                t_delta[a] = -b / d;
-                t_max[a] = span.t0 + (c as f32 * b - p0[a]) / d;
-            }
-        }
         let margin = self.margin;
         let mut pending: Option<Interval> = None;
         let mut emit = |iv: Interval, pending: &mut Option<Interval>| -> ControlFlow<()> {
@@ -57,29 +94,18 @@ impl IntervalIterator for SkipIntervals<'_> {
                     p.t1 = p.t1.max(iv.t1);
                     ControlFlow::Continue(())
                 }
-                _ => {
-                    let previous = pending.replace(iv);
-                    match previous {
-                        Some(p) => visit(p),
-                        None => ControlFlow::Continue(()),
-                    }
-                }
+                _ => match pending.replace(iv) {
+                    Some(p) => visit(p),
+                    None => ControlFlow::Continue(()),
+                },
             }
         };
         let mut t = span.t0;
+        let mut w = Walker::at(ray, t, blocks);
         let mut run: Option<f32> = None;
         loop {
-            let occupied = self
-                .occupancy
-                .get(cell[0] as usize, cell[1] as usize, cell[2] as usize);
-            let axis = if t_max[0] <= t_max[1] && t_max[0] <= t_max[2] {
-                0
-            } else if t_max[1] <= t_max[2] {
-                1
-            } else {
-                2
-            };
-            let t_exit = t_max[axis].min(span.t1);
+            let [i, j, k] = w.cell.map(|c| c as usize);
+            let occupied = self.occupancy.get(i, j, k);
             match (occupied, run) {
                 (true, None) => run = Some(t),
                 (false, Some(start)) => {
@@ -88,15 +114,39 @@ impl IntervalIterator for SkipIntervals<'_> {
                 }
                 _ => {}
             }
+            if !occupied {
+                let distance = self.occupancy.distance(i, j, k);
+                if distance >= 2 {
+                    // Proximity cloud: every block within distance − 1 is empty, so the ray
+                    // may leave that whole cube at once.
+                    let exit = w.cube_exit(ray, t, distance as i64 - 1);
+                    if exit >= span.t1 {
+                        break;
+                    }
+                    if exit > t {
+                        t = exit;
+                        w = Walker::at(ray, t, blocks);
+                        continue;
+                    }
+                }
+            }
+            let axis = if w.t_max[0] <= w.t_max[1] && w.t_max[0] <= w.t_max[2] {
+                0
+            } else if w.t_max[1] <= w.t_max[2] {
+                1
+            } else {
+                2
+            };
+            let t_exit = w.t_max[axis].min(span.t1);
             if t_exit >= span.t1 {
                 break;
             }
-            cell[axis] += step[axis];
-            if cell[axis] < 0 || cell[axis] >= blocks[axis] as i64 {
+            w.cell[axis] += w.step[axis];
+            if w.cell[axis] < 0 || w.cell[axis] >= blocks[axis] as i64 {
                 break;
             }
             t = t_exit;
-            t_max[axis] += t_delta[axis];
+            w.t_max[axis] += w.t_delta[axis];
         }
         if let Some(start) = run {
             emit(

@@ -13,6 +13,9 @@ pub struct Occupancy {
     pub blocks: [usize; 3],
     /// 1 for a visible block, 0 for an empty one, x fastest.
     pub flags: Vec<u8>,
+    /// Proximity clouds [CS94]: per block, the Chebyshev distance (in blocks, capped at 255)
+    /// to the nearest visible block; empty without proximity clouds.
+    pub distances: Vec<u8>,
 }
 
 /// What makes a block worth sampling.
@@ -60,6 +63,72 @@ impl Occupancy {
         Occupancy {
             blocks: cells.blocks,
             flags,
+            distances: Vec::new(),
+        }
+    }
+
+    /// Adds the distance map of proximity clouds: a chessboard distance transform over the
+    /// block grid (two raster passes of a 3×3×3 unit chamfer, exact for L∞).
+    pub fn with_distances(mut self) -> Occupancy {
+        let [bx, by, bz] = self.blocks;
+        let mut d: Vec<u8> = self
+            .flags
+            .iter()
+            .map(|&f| if f != 0 { 0 } else { 255 })
+            .collect();
+        let idx = |i: usize, j: usize, k: usize| i + bx * (j + by * k);
+        let pass = |d: &mut Vec<u8>, forward: bool| {
+            for kk in 0..bz {
+                for jj in 0..by {
+                    for ii in 0..bx {
+                        let (i, j, k) = if forward {
+                            (ii, jj, kk)
+                        } else {
+                            (bx - 1 - ii, by - 1 - jj, bz - 1 - kk)
+                        };
+                        let mut best = d[idx(i, j, k)];
+                        if best == 0 {
+                            continue;
+                        }
+                        for dk in -1i64..=1 {
+                            for dj in -1i64..=1 {
+                                for di in -1i64..=1 {
+                                    let (ni, nj, nk) =
+                                        (i as i64 + di, j as i64 + dj, k as i64 + dk);
+                                    if ni < 0
+                                        || nj < 0
+                                        || nk < 0
+                                        || ni >= bx as i64
+                                        || nj >= by as i64
+                                        || nk >= bz as i64
+                                    {
+                                        continue;
+                                    }
+                                    best = best.min(
+                                        d[idx(ni as usize, nj as usize, nk as usize)]
+                                            .saturating_add(1),
+                                    );
+                                }
+                            }
+                        }
+                        d[idx(i, j, k)] = best;
+                    }
+                }
+            }
+        };
+        pass(&mut d, true);
+        pass(&mut d, false);
+        self.distances = d;
+        self
+    }
+
+    /// The proximity-cloud distance of block (i, j, k): 0 when visible, 1 without a map.
+    #[inline(always)]
+    pub fn distance(&self, i: usize, j: usize, k: usize) -> u8 {
+        if self.distances.is_empty() {
+            1
+        } else {
+            self.distances[i + self.blocks[0] * (j + self.blocks[1] * k)]
         }
     }
 

@@ -28,6 +28,7 @@ const ESS_ONLY: Acceleration = Acceleration {
     ert: false,
     ess: true,
     rr: false,
+    proximity: false,
 };
 
 #[test]
@@ -59,7 +60,19 @@ fn skipping_changes_no_pixel() {
     cases.push(("iso catmull-rom", iso_cubic));
     for (name, s) in cases {
         let plain = render(&s, Acceleration::NONE);
+        let clouds = render(
+            &s,
+            Acceleration {
+                proximity: true,
+                ..ESS_ONLY
+            },
+        );
         let skipped = render(&s, ESS_ONLY);
+        assert_eq!(
+            clouds.image, skipped.image,
+            "{name}: proximity clouds hand out the same stretches"
+        );
+        assert_eq!(clouds.samples, skipped.samples, "{name}");
         let worst = plain
             .image
             .pixels
@@ -124,7 +137,7 @@ fn acceleration_names_parse() {
     );
     assert_eq!(Acceleration::parse("ess").unwrap(), ESS_ONLY);
     assert_eq!(
-        Acceleration::parse("ess, ert").unwrap(),
+        Acceleration::parse("ess, ert, proximity").unwrap(),
         Acceleration::DEFAULT
     );
     assert!(Acceleration::parse("ess,warp")
@@ -137,7 +150,8 @@ fn acceleration_names_parse() {
         Acceleration {
             ert: true,
             ess: false,
-            rr: false
+            rr: false,
+            proximity: false,
         }
     );
 }
@@ -157,6 +171,7 @@ fn russian_roulette_is_unbiased() {
         ert: false,
         ess: false,
         rr: true,
+        proximity: false,
     };
     let mut sum = vec![glam::Vec4::ZERO; reference.image.pixels.len()];
     let mut errors = Vec::new();
@@ -195,4 +210,32 @@ fn russian_roulette_is_unbiased() {
         errors.windows(2).all(|w| w[1].1 < w[0].1 * 1.1),
         "error keeps falling: {errors:?}"
     );
+}
+
+#[test]
+fn the_distance_map_is_the_chebyshev_distance() {
+    use crate::accel::Occupancy;
+    let blocks = [7, 5, 6];
+    let n = 7 * 5 * 6;
+    let flags: Vec<u8> = (0..n).map(|i| ((i * 37 + 11) % 23 == 0) as u8).collect();
+    let o = Occupancy {
+        blocks,
+        flags: flags.clone(),
+        distances: Vec::new(),
+    }
+    .with_distances();
+    let at = |i: usize| [i % 7, (i / 7) % 5, i / 35];
+    for i in 0..n {
+        let p = at(i);
+        let want = (0..n)
+            .filter(|&q| flags[q] != 0)
+            .map(|q| {
+                let q = at(q);
+                (0..3).map(|a| p[a].abs_diff(q[a])).max().unwrap()
+            })
+            .min()
+            .unwrap_or(255)
+            .min(255) as u8;
+        assert_eq!(o.distances[i], want, "block {p:?}");
+    }
 }

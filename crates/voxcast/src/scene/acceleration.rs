@@ -15,6 +15,9 @@ pub struct Acceleration {
     pub ess: bool,
     /// `rr`: Russian roulette termination [DH92] (unbiased: noisy per frame, exact on average).
     pub rr: bool,
+    /// `proximity`: proximity clouds [CS94], a distance map that lets skipping rays jump
+    /// across empty space (needs `ess`; lossless).
+    pub proximity: bool,
 }
 
 impl Acceleration {
@@ -23,15 +26,17 @@ impl Acceleration {
         ert: true,
         ess: true,
         rr: false,
+        proximity: true,
     };
     /// The plain ray caster: no skipping, no termination.
     pub const NONE: Acceleration = Acceleration {
         ert: false,
         ess: false,
         rr: false,
+        proximity: false,
     };
     /// Technique names, with what each does.
-    pub const TECHNIQUES: [(&'static str, &'static str); 3] = [
+    pub const TECHNIQUES: [(&'static str, &'static str); 4] = [
         ("ert", "early ray termination at render.early_termination"),
         (
             "ess",
@@ -41,6 +46,7 @@ impl Acceleration {
             "rr",
             "Russian roulette past render.roulette_threshold, survival render.roulette_survival",
         ),
+        ("proximity", "proximity clouds: a distance map over the macrocells lets rays jump empty space (with ess)"),
     ];
 
     /// Parses `"default"`, `"none"` or names separated by commas (`"ess,ert"`).
@@ -60,9 +66,11 @@ impl Acceleration {
                 "ert" => a.ert = true,
                 "ess" => a.ess = true,
                 "rr" => a.rr = true,
+                "proximity" => a.proximity = true,
                 "default" => {
                     a.ert = true;
                     a.ess = true;
+                    a.proximity = true;
                 }
                 other => {
                     let known: Vec<&str> = Acceleration::TECHNIQUES.iter().map(|t| t.0).collect();
@@ -90,6 +98,9 @@ impl Acceleration {
         }
         if self.rr {
             v.push("rr");
+        }
+        if self.proximity {
+            v.push("proximity");
         }
         v
     }
