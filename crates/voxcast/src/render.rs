@@ -24,8 +24,9 @@ use crate::transfer::{Classification, Lut, PreIntegrated, TransferFunction};
 use crate::volume::Volume;
 use crate::with_voxels;
 
-/// Tile edge in pixels: small enough to balance two cores, large enough for cache reuse.
-const TILE: u32 = 16;
+/// Tile edge in pixels: 256 tiles for a 512² image balance the threads; 32 measured 2–3%
+/// faster than 16 and 8 on ml256-composite (neighbouring rays share cache lines).
+const TILE: u32 = 32;
 
 /// Evaluates `$body` with `$field` bound to the renderer's reconstruction filter over its
 /// voxel type: one monomorphized copy of the integrators per (filter, type).

@@ -87,6 +87,10 @@ impl Integrator<'_> {
                 let mut colour = Vec4::ZERO;
                 let mut transmittance = 1.0f32;
                 let mut draws = 0u64;
+                let plain = self.classification == Classification::Post
+                    && shader.is_none()
+                    && self.gradient_opacity.is_none()
+                    && self.roulette.is_none();
                 let floor = 1.0 - self.termination;
                 let step = lattice.step;
                 // Full segments sit at base + k·Δp: one multiply-add per sample, exact in k.
@@ -96,7 +100,22 @@ impl Integrator<'_> {
                     let range = lattice.segments(iv);
                     let full_end = range.end.min(lattice.full);
                     let mut kf = range.start as f32;
-                    for k in range.start..full_end {
+                    if plain {
+                        // The common case, post-classified and unshaded: nothing but
+                        // reconstruct, look up, composite.
+                        for k in range.start..full_end {
+                            let c = self.lut.lookup(field.value(base + delta * kf));
+                            kf += 1.0;
+                            colour += c * transmittance;
+                            transmittance *= 1.0 - c.w;
+                            if transmittance <= floor {
+                                *samples += (k - range.start + 1) as u64;
+                                return ControlFlow::Break(());
+                            }
+                        }
+                    }
+                    let start = if plain { full_end } else { range.start };
+                    for k in start..full_end {
                         let p = base + delta * kf;
                         let c = self.segment(
                             field,
