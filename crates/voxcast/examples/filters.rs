@@ -7,20 +7,10 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use voxcast::image::psnr;
 use voxcast::sample::Interpolation;
 use voxcast::synthetic::{AnalyticField, Generator};
-use voxcast::{Image, Renderer, Scene};
-
-fn psnr(a: &Image, b: &Image) -> f64 {
-    let mut se = 0.0f64;
-    for (p, q) in a.pixels.iter().zip(&b.pixels) {
-        for c in 0..3 {
-            let d = (p[c].clamp(0.0, 1.0) - q[c].clamp(0.0, 1.0)) as f64 * 255.0;
-            se += d * d;
-        }
-    }
-    10.0 * (255.0f64 * 255.0 / (se / (a.pixels.len() * 3) as f64)).log10()
-}
+use voxcast::{Renderer, Scene};
 
 fn main() -> voxcast::Result<()> {
     let path = std::env::args()

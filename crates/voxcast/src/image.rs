@@ -82,6 +82,25 @@ impl Image {
     }
 }
 
+/// PSNR in dB of the RGB channels of `a` against `b` (same size), each clamped to 0..1 and
+/// scaled to 0..255, as `../shared/peers/compare.py` computes it; infinite when identical.
+pub fn psnr(a: &Image, b: &Image) -> f64 {
+    assert_eq!(
+        (a.width, a.height),
+        (b.width, b.height),
+        "psnr needs images of one size"
+    );
+    let mut se = 0.0f64;
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        for c in 0..3 {
+            let d = (p[c].clamp(0.0, 1.0) - q[c].clamp(0.0, 1.0)) as f64 * 255.0;
+            se += d * d;
+        }
+    }
+    let mse = se / (a.pixels.len() * 3) as f64;
+    10.0 * (255.0f64 * 255.0 / mse).log10()
+}
+
 /// Writes `path` through a temporary file beside it, renamed into place once complete, so a
 /// crash or a full disk never leaves a truncated output (and never touches an input).
 pub fn write_atomically(

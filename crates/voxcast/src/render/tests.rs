@@ -6,6 +6,7 @@ use glam::Vec4;
 
 use super::*;
 use crate::camera::Projection;
+use crate::image::psnr;
 use crate::scene::{Compositing, ImageSpec, RenderSpec, TransferFunctionSpec, VolumeSpec};
 use crate::synthetic::{AnalyticField, Generator};
 use crate::transfer::TfSpace;
@@ -357,18 +358,6 @@ fn classifications_agree_on_a_smooth_field_at_a_fine_step() {
         let d = max_diff(&post, &img);
         assert!(d < 0.03, "{classification:?} differs from post by {d}");
     }
-}
-
-fn psnr(a: &crate::image::Image, b: &crate::image::Image) -> f64 {
-    let mut se = 0.0f64;
-    for (p, q) in a.pixels.iter().zip(&b.pixels) {
-        for c in 0..3 {
-            let d = (p[c].clamp(0.0, 1.0) - q[c].clamp(0.0, 1.0)) as f64 * 255.0;
-            se += d * d;
-        }
-    }
-    let mse = se / (a.pixels.len() * 3) as f64;
-    10.0 * (255.0f64 * 255.0 / mse).log10()
 }
 
 #[test]

@@ -69,6 +69,19 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
     }
 }
 
+/// Trilinear interpolation of a cell's eight corner values (x fastest, then y, then z) at
+/// fractions `f`: z first on four lanes (the (x, y) corners of the two planes), then y, then
+/// x — the seven lerps of eqs. 7–9, three of them vector-wide.
+#[inline(always)]
+fn blend(c: [f32; 8], f: Vec3A) -> f32 {
+    let lo = Vec4::new(c[0], c[1], c[2], c[3]);
+    let hi = Vec4::new(c[4], c[5], c[6], c[7]);
+    let m = lo + (hi - lo) * f.z;
+    let (a, b) = (m.xy(), m.zw());
+    let n = a + (b - a) * f.y;
+    n.x + (n.y - n.x) * f.x
+}
+
 impl<T: Voxel> Field for Trilinear<'_, T> {
     fn dims(&self) -> [usize; 3] {
         self.dims
@@ -77,15 +90,7 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
     #[inline(always)]
     fn value(&self, p: Vec3A) -> f32 {
         let (base, f) = self.locate(p);
-        let c = self.corners(base);
-        // z first on four lanes (the (x, y) corners of the two planes), then y, then x: the
-        // same seven lerps as eqs. 7–9, three of them vector-wide.
-        let lo = Vec4::new(c[0], c[1], c[2], c[3]);
-        let hi = Vec4::new(c[4], c[5], c[6], c[7]);
-        let m = lo + (hi - lo) * f.z;
-        let (a, b) = (m.xy(), m.zw());
-        let n = a + (b - a) * f.y;
-        n.x + (n.y - n.x) * f.x
+        blend(self.corners(base), f)
     }
 
     /// Eq. 10 at the eight corners of the cell, interpolated trilinearly: the same value as
@@ -109,15 +114,7 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
         let corners = [0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1];
         let diff = |axis: isize| corners.map(|c| v(c + axis) - v(c - axis));
         let (gx, gy, gz) = (diff(1), diff(sy), diff(sz));
-        let lerp8 = |c: [f32; 8]| {
-            let lo = Vec4::new(c[0], c[1], c[2], c[3]);
-            let hi = Vec4::new(c[4], c[5], c[6], c[7]);
-            let m = lo + (hi - lo) * f.z;
-            let (a, b) = (m.xy(), m.zw());
-            let n = a + (b - a) * f.y;
-            n.x + (n.y - n.x) * f.x
-        };
-        Vec3A::new(lerp8(gx), lerp8(gy), lerp8(gz)) * inv_two_spacing
+        Vec3A::new(blend(gx, f), blend(gy, f), blend(gz, f)) * inv_two_spacing
     }
 
     #[inline]

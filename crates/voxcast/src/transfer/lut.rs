@@ -83,9 +83,4 @@ impl Lut {
     pub fn entries(&self) -> &[Vec4] {
         &self.table
     }
-
-    /// Data value of entry `i`.
-    pub fn value_of(&self, i: usize) -> f32 {
-        self.lo + i as f32 / self.scale
-    }
 }
