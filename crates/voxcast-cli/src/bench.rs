@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use serde::Serialize;
-use voxcast::Renderer;
 
+use crate::backend::AnyRenderer;
 use crate::overrides::Overrides;
 
 /// Arguments of `voxcast bench`.
@@ -56,6 +56,7 @@ struct Report {
     times_ms: Vec<f64>,
     samples_per_frame: u64,
     msamples_per_s: f64,
+    backend: String,
     volume_bytes: usize,
     extra_bytes: usize,
     acceleration: Vec<&'static str>,
@@ -70,18 +71,18 @@ pub fn run(args: Args) -> Result<()> {
     let t0 = Instant::now();
     let volume = crate::load_volume(&scene)?;
     let load_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let renderer = Renderer::new(&scene, volume, args.threads)?;
+    let mut renderer = AnyRenderer::open(&scene, volume, args.threads)?;
     let prepare_ms = t0.elapsed().as_secs_f64() * 1e3 - load_ms;
-    let first = renderer.render(None);
+    let first = renderer.render(None)?;
     let first_image_ms = t0.elapsed().as_secs_f64() * 1e3;
     for _ in 1..args.warmup {
-        renderer.render(None);
+        renderer.render(None)?;
     }
     let mut times = Vec::with_capacity(args.frames);
     let mut last = first;
     for _ in 0..args.frames {
         let t = Instant::now();
-        last = renderer.render(None);
+        last = renderer.render(None)?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let mut sorted = times.clone();
@@ -123,10 +124,11 @@ pub fn run(args: Args) -> Result<()> {
         times_ms: times,
         samples_per_frame: last.samples,
         msamples_per_s: msamples,
-        volume_bytes: renderer.volume().bytes(),
+        backend: renderer.describe(),
+        volume_bytes: renderer.engine().volume().bytes(),
         extra_bytes: renderer.extra_bytes(),
         acceleration: scene.render.acceleration.names(),
-        occupancy_fill: renderer.occupancy_fill(),
+        occupancy_fill: renderer.engine().occupancy_fill(),
         effective_scene: serde_json::to_value(&scene)?,
     };
     if let Some(path) = &args.json {
@@ -135,7 +137,8 @@ pub fn run(args: Args) -> Result<()> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     println!(
-        "scene={name} size={}x{} threads={threads} accel={} samples_per_frame={} first_image_ms={first_image_ms:.1} (load {load_ms:.1}, prepare {prepare_ms:.1}) extra_bytes={}",
+        "scene={name} backend={} size={}x{} threads={threads} accel={} samples_per_frame={} first_image_ms={first_image_ms:.1} (load {load_ms:.1}, prepare {prepare_ms:.1}) extra_bytes={}",
+        report.backend,
         report.width,
         report.height,
         if report.acceleration.is_empty() { "none".to_string() } else { report.acceleration.join(",") },

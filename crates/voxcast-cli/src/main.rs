@@ -1,5 +1,6 @@
 //! `voxcast`: render, benchmark and inspect volume scenes from the command line.
 
+mod backend;
 mod bench;
 mod convert;
 mod info;

@@ -76,6 +76,9 @@ pub struct Overrides {
     /// Acceleration techniques: default | none | a list such as ess,ert.
     #[arg(long, value_name = "LIST")]
     pub accel: Option<String>,
+    /// cpu | gpu | auto (GPU when a hardware adapter is found, else CPU).
+    #[arg(long)]
+    pub backend: Option<String>,
 }
 
 /// Parses a scene-schema name (`"mip"`) into the engine's enum, naming the flag on error.
@@ -127,6 +130,9 @@ impl Overrides {
         }
         if let Some(v) = &self.compositing {
             r.compositing = schema_value("compositing", v)?;
+        }
+        if let Some(v) = &self.backend {
+            r.backend = schema_value("backend", v)?;
         }
         if let Some(v) = &self.shading {
             r.shading.enabled = match v.as_str() {

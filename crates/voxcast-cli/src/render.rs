@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use voxcast::Renderer;
 
+use crate::backend::AnyRenderer;
 use crate::overrides::Overrides;
 use crate::progress::TileProgress;
 
@@ -35,9 +35,9 @@ pub fn run(args: Args) -> Result<()> {
     let scene = crate::load_scene(args.scene.as_deref(), args.demo, &args.overrides)?;
     let start = Instant::now();
     let volume = crate::load_volume(&scene)?;
-    let renderer = Renderer::new(&scene, volume, args.threads)?;
+    let mut renderer = AnyRenderer::open(&scene, volume, args.threads)?;
     let bar = TileProgress::new("rendering");
-    let frame = renderer.render(Some(&|done, total| bar.update(done, total)));
+    let frame = renderer.render(Some(&|done, total| bar.update(done, total)))?;
     bar.finish();
     let output = args
         .output

@@ -252,7 +252,7 @@ impl Renderer {
         let origin = ((entry - lo) / spacing).as_vec3a();
         let direction = (ray.direction / spacing).as_vec3a();
         let r = &self.scene.render;
-        let offset = if r.jitter { jitter(r.seed, x, y) } else { 0.5 };
+        let offset = self.sample_offset(x, y);
         Some(RayInput {
             ray: IndexRay { origin, direction },
             length: (t1 - t0) as f32,
@@ -275,7 +275,29 @@ impl Renderer {
         Some(t0 + hit as f64)
     }
 
-    fn integrator(&self) -> Integrator<'_> {
+    /// The prefiltered B-spline coefficients (`tricubic` only; one f32 per voxel).
+    pub fn coefficients(&self) -> Option<&[f32]> {
+        self.coefficients.as_deref()
+    }
+
+    /// The empty-space skipping structures, when the scene uses them.
+    pub fn skipping(&self) -> Option<(&Macrocells, &Occupancy)> {
+        self.skipping.as_ref().map(|(c, o)| (c, o))
+    }
+
+    /// The sample offset of pixel (x, y) within each segment: 0.5, or its jitter.
+    pub fn sample_offset(&self, x: u32, y: u32) -> f32 {
+        let r = &self.scene.render;
+        if r.jitter {
+            jitter(r.seed, x, y)
+        } else {
+            0.5
+        }
+    }
+
+    /// The frame's integration parameters, resolved from the scene (what every backend
+    /// integrates with).
+    pub fn integrator(&self) -> Integrator<'_> {
         let r = &self.scene.render;
         let grid = self.volume.grid();
         let h = grid.voxel_length();

@@ -156,6 +156,12 @@ impl GradientOpacity {
         }
     }
 
+    /// The tabulated factors and the table entries per normalized magnitude unit (for GPU
+    /// upload: factor(m) interpolates table[m · scale]).
+    pub fn table(&self) -> (&[f32], f32) {
+        (&self.table, self.scale)
+    }
+
     /// The factor for a world-space gradient length.
     #[inline]
     pub fn factor(&self, gradient_length: f32) -> f32 {

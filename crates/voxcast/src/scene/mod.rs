@@ -271,6 +271,30 @@ pub enum Compositing {
     BackToFront,
 }
 
+/// Which processor renders the scene (scene key `render.backend`, flag `--backend`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backend {
+    /// The CPU ray caster (the reference).
+    #[default]
+    Cpu,
+    /// The GPU ray caster (wgpu compute shaders); an error when no adapter is found.
+    Gpu,
+    /// The GPU when an adapter is found, else the CPU (with a warning).
+    Auto,
+}
+
+impl Backend {
+    /// The scene-file spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+            Backend::Auto => "auto",
+        }
+    }
+}
+
 /// How an isosurface crossing is refined between two samples.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -336,6 +360,8 @@ pub struct RenderSpec {
     pub classification: Classification,
     /// front-to-back | back-to-front.
     pub compositing: Compositing,
+    /// cpu | gpu | auto: which processor renders (the image is the same up to rounding).
+    pub backend: Backend,
     /// Early ray termination once accumulated opacity reaches this (1 = off).
     pub early_termination: f64,
     /// Jitter each ray's first sample (per pixel, deterministic for a seed).
@@ -363,6 +389,7 @@ impl Default for RenderSpec {
             shading: ShadingSpec::default(),
             classification: Classification::Post,
             compositing: Compositing::FrontToBack,
+            backend: Backend::Cpu,
             early_termination: 0.99,
             jitter: false,
             seed: 0,

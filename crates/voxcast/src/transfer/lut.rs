@@ -83,4 +83,10 @@ impl Lut {
     pub fn entries(&self) -> &[Vec4] {
         &self.table
     }
+
+    /// The value of entry 0 and entries per value unit: entry i holds value lo + i / scale
+    /// (what a GPU shader needs to index the same table).
+    pub fn domain(&self) -> (f32, f32) {
+        (self.lo, self.scale)
+    }
 }

@@ -79,6 +79,19 @@ impl PreIntegrated {
     }
 
     /// The segment's opacity-weighted colour for values `front` → `back`, bilinear in the table.
+    /// Table edge length: the table is SIZE × SIZE entries, row = front value.
+    pub const SIZE: usize = N;
+
+    /// The raw entries, row-major over (front, back) (for GPU upload).
+    pub fn entries(&self) -> &[Vec4] {
+        &self.table
+    }
+
+    /// The value of row 0 and rows per value unit (as [`super::Lut::domain`]).
+    pub fn domain(&self) -> (f32, f32) {
+        (self.lo, self.scale)
+    }
+
     #[inline]
     pub fn lookup(&self, front: f32, back: f32) -> Vec4 {
         let last = (N - 1) as f32;

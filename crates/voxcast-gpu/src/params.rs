@@ -1,0 +1,27 @@
+//! The shader's uniform block: the frame's camera, grid and integration parameters, laid out
+//! as `Params` in raycast.wgsl (every field a 16-byte vector, so no padding rules apply).
+
+use bytemuck::{Pod, Zeroable};
+
+/// `Params` of raycast.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub(crate) struct Params {
+    pub eye: [f32; 4],
+    pub forward: [f32; 4],
+    pub right: [f32; 4],
+    pub up: [f32; 4],
+    pub extent: [f32; 4],
+    pub inv_spacing: [f32; 4],
+    pub inv_two_spacing: [f32; 4],
+    pub dims: [f32; 4],
+    pub brick_lo: [f32; 4],
+    pub brick_hi: [f32; 4],
+    pub tex_dims: [f32; 4],
+    pub shade: [f32; 4],
+    pub light: [f32; 4],
+    pub roulette: [f32; 4],
+    pub tex_origin: [i32; 4],
+    pub image: [u32; 4],
+    pub blocks: [u32; 4],
+}
