@@ -22,6 +22,9 @@ pub struct GpuOptions {
     pub adapter: AdapterChoice,
     /// Caps the 3D texture edge below the adapter's own limit (to test the bricked path).
     pub max_texture_size: Option<u32>,
+    /// Filters in the shader from eight texel loads even where the hardware could (the path
+    /// adapters without FLOAT32_FILTERABLE take; also a way to test it anywhere).
+    pub manual_filtering: bool,
 }
 
 /// An open device and what it can do.
@@ -32,6 +35,7 @@ pub struct GpuContext {
     pub(crate) features: wgpu::Features,
     pub(crate) limits: wgpu::Limits,
     pub(crate) max_texture_size: u32,
+    pub(crate) manual_filtering: bool,
     lost: Arc<std::sync::Mutex<Option<String>>>,
 }
 
@@ -90,6 +94,7 @@ impl GpuContext {
             features,
             limits,
             max_texture_size,
+            manual_filtering: options.manual_filtering,
             lost,
         })
     }

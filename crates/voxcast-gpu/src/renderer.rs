@@ -74,11 +74,12 @@ impl GpuRenderer {
         let pad = r.step.ceil() as usize + 4;
         let plan = plan_bricks(dims, ctx.max_texture_size, pad)?;
         let tricubic = r.interpolation == Interpolation::Tricubic;
-        let texel = if tricubic {
+        let mut texel = if tricubic {
             TexelFormat::float(ctx.float_filterable())
         } else {
             TexelFormat::for_data(cpu.volume().data(), ctx.norm16(), ctx.float_filterable())
         };
+        texel.filterable &= !ctx.manual_filtering;
         let device = &ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);

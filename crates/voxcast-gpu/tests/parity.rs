@@ -15,12 +15,21 @@ use voxcast::transfer::Classification;
 use voxcast::{Image, Renderer, Volume};
 use voxcast_gpu::{GpuContext, GpuOptions, GpuRenderer};
 
+/// The shared context (or one with a capped texture size); `None` when no adapter exists
+/// and the tests may skip.
 fn context(max_texture_size: Option<u32>) -> Option<Arc<GpuContext>> {
     static SHARED: OnceLock<Option<Arc<GpuContext>>> = OnceLock::new();
-    let open = |max_texture_size| match GpuContext::new(&GpuOptions {
-        max_texture_size,
-        ..Default::default()
-    }) {
+    match max_texture_size {
+        None => SHARED.get_or_init(|| open(GpuOptions::default())).clone(),
+        Some(m) => open(GpuOptions {
+            max_texture_size: Some(m),
+            ..Default::default()
+        }),
+    }
+}
+
+fn open(options: GpuOptions) -> Option<Arc<GpuContext>> {
+    match GpuContext::new(&options) {
         Ok(c) => Some(Arc::new(c)),
         Err(e) => {
             if std::env::var("VOXCAST_GPU_TESTS").as_deref() == Ok("require") {
@@ -29,10 +38,6 @@ fn context(max_texture_size: Option<u32>) -> Option<Arc<GpuContext>> {
             eprintln!("skipping GPU test: {e}");
             None
         }
-    };
-    match max_texture_size {
-        None => SHARED.get_or_init(|| open(None)).clone(),
-        Some(m) => open(Some(m)),
     }
 }
 
@@ -332,4 +337,46 @@ fn moving_the_camera_reuses_the_upload() {
     s.image.height = 40;
     let cpu = Renderer::new(&s, volume, 0).expect("cpu").render(None);
     assert_agrees("moved camera", &frame.image, &cpu.image, 40.0, 64.0);
+}
+
+#[test]
+fn filtering_in_the_shader_matches_the_cpu() {
+    let Some(ctx) = open(GpuOptions {
+        manual_filtering: true,
+        ..Default::default()
+    }) else {
+        return;
+    };
+    let (base, volume) = ml_scene("uint16");
+    for filter in Interpolation::ALL {
+        for shading in [false, true] {
+            let mut s = base.clone();
+            s.render.interpolation = filter;
+            s.render.shading.enabled = shading;
+            let (gpu, cpu) = render_both(&ctx, &s, &volume);
+            let what = format!("manual {} shading={shading}", filter.name());
+            assert_agrees(&what, &gpu, &cpu, 40.0, 64.0);
+        }
+    }
+}
+
+#[test]
+fn an_image_beyond_the_adapter_limits_is_a_clear_error() {
+    let Some(ctx) = context(None) else { return };
+    let (mut s, volume) = ml_scene("float32");
+    s.image.width = 16384;
+    s.image.height = 16384;
+    let mut gpu = GpuRenderer::new(ctx.clone(), &s, volume).expect("gpu");
+    match gpu.render() {
+        Err(e) => {
+            let text = e.to_string();
+            eprintln!("{text}");
+            assert!(
+                text.contains("limit") || text.contains("out of memory"),
+                "{text}"
+            );
+        }
+        // An adapter with 4 GiB storage bindings can hold it: nothing to test there.
+        Ok(frame) => assert_eq!(frame.image.width, 16384),
+    }
 }
