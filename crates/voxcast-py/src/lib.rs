@@ -323,6 +323,14 @@ impl NativeRenderer {
         threads: usize,
     ) -> PyResult<NativeRenderer> {
         let scene = parse_scene(scene_json)?;
+        // The GPU path lives in the CLI for now; `auto` means "GPU if there is one", so the
+        // CPU satisfies it, but an explicit `gpu` must not silently render on the CPU.
+        if scene.render.backend == voxcast::scene::Backend::Gpu {
+            return Err(PyValueError::new_err(
+                "render.backend: 'gpu' is not in the Python package yet; use 'cpu' or 'auto' \
+                 here, or the command line (voxcast render --backend gpu)",
+            ));
+        }
         let volume = volume.volume.clone();
         let inner = py
             .detach(move || Renderer::new(&scene, volume, threads))
