@@ -381,3 +381,71 @@ fn convert_round_trips_and_info_reads_files() {
         "convert never overwrites its input"
     );
 }
+
+#[test]
+fn the_gpu_backend_renders_the_demo_like_the_cpu() {
+    let (cpu, gpu) = (tmp("demo-cpu.png"), tmp("demo-gpu.png"));
+    let render = |out: &Path, backend: &str| {
+        voxcast(&[
+            "render",
+            "--demo",
+            "--size",
+            "96x80",
+            "--backend",
+            backend,
+            "-o",
+            out.to_str().unwrap(),
+        ])
+    };
+    let o = render(&cpu, "cpu");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = render(&gpu, "gpu");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    if !o.status.success() {
+        // No adapter at all: a clear error, and a failure only where CI demands the GPU.
+        assert!(stderr.contains("no GPU adapter found"), "{stderr}");
+        assert_ne!(
+            std::env::var("VOXCAST_GPU_TESTS").as_deref(),
+            Ok("require"),
+            "{stderr}"
+        );
+        return;
+    }
+    assert!(stderr.contains("rendering on the GPU"), "{stderr}");
+    let (_, _, _, a) = read_png(&cpu);
+    let (_, _, _, b) = read_png(&gpu);
+    let max = a.iter().zip(&b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+    assert!(max <= 3, "GPU and CPU demo differ by {max}/255");
+}
+
+#[test]
+fn backend_auto_says_what_it_picked_and_a_bad_backend_is_named() {
+    let out = tmp("demo-auto.png");
+    let o = voxcast(&[
+        "render",
+        "--demo",
+        "--size",
+        "32",
+        "--backend",
+        "auto",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("rendering on the GPU") || stderr.contains("rendering on the CPU"),
+        "auto must say which it picked: {stderr}"
+    );
+    let o = voxcast(&[
+        "render",
+        "--demo",
+        "--backend",
+        "quantum",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(stderr.contains("--backend quantum"), "{stderr}");
+}
