@@ -82,6 +82,14 @@ impl GpuContext {
                 *l = Some(format!("device lost ({reason:?}): {message}"));
             }
         });
+        // wgpu panics on an error no scope catches; keep it for the next check instead, so a
+        // device problem is an error message, never a crash.
+        let uncaptured = lost.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            if let Ok(mut l) = uncaptured.lock() {
+                l.get_or_insert_with(|| e.to_string());
+            }
+        }));
         let max_texture_size = options
             .max_texture_size
             .map_or(limits.max_texture_dimension_3d, |m| {
@@ -125,7 +133,7 @@ impl GpuContext {
             .contains(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM)
     }
 
-    /// The device-lost message, once the device is gone.
+    /// The device-lost message once the device is gone, or the first error no scope caught.
     pub(crate) fn lost(&self) -> Option<String> {
         self.lost.lock().ok().and_then(|l| l.clone())
     }

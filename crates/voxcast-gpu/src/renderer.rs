@@ -107,7 +107,7 @@ impl GpuRenderer {
         let tables = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("tables"),
             contents: bytemuck::cast_slice(&table_entries(&cpu)),
-            usage: wgpu::BufferUsages::STORAGE,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         });
         let occupancy = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("occupancy"),
@@ -183,6 +183,32 @@ impl GpuRenderer {
             self.config = config;
         }
         Ok(())
+    }
+
+    /// Replaces the transfer function: the engine rebuilds its tables and the occupancy, and
+    /// only those are uploaded again (the volume textures stay).
+    pub fn set_transfer_function(
+        &mut self,
+        spec: voxcast::scene::TransferFunctionSpec,
+    ) -> Result<()> {
+        self.cpu.set_transfer_function(spec)?;
+        let queue = &self.ctx.queue;
+        queue.write_buffer(
+            &self.tables,
+            0,
+            bytemuck::cast_slice(&table_entries(&self.cpu)),
+        );
+        queue.write_buffer(
+            &self.occupancy,
+            0,
+            bytemuck::cast_slice(&occupancy_words(&self.cpu)),
+        );
+        let config = shader_config(&self.cpu, &self.plan, self.texel);
+        if config != self.config {
+            self.pipeline = create_pipeline(&self.ctx.device, &self.layout, &config);
+            self.config = config;
+        }
+        self.ctx.check(None, "uploading the transfer function")
     }
 
     /// Renders one frame.

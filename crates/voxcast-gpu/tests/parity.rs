@@ -380,3 +380,36 @@ fn an_image_beyond_the_adapter_limits_is_a_clear_error() {
         Ok(frame) => assert_eq!(frame.image.width, 16384),
     }
 }
+
+#[test]
+fn a_new_transfer_function_uploads_tables_and_occupancy_only() {
+    let Some(ctx) = context(None) else { return };
+    let path = scenes_dir().join("sparse-blob.json");
+    let mut scene = Scene::load(&path).expect("sparse scene");
+    small(&mut scene, 80);
+    let volume = Arc::new(scene.load_volume(&read_file).expect("volume"));
+    let mut gpu = GpuRenderer::new(ctx.clone(), &scene, volume.clone()).expect("gpu");
+    let before = gpu.render().expect("frame");
+    let mut edited = scene.clone();
+    let tf = serde_json::json!({
+        "space": "normalized",
+        "opacity": [[0.0, 0.0], [0.2, 0.0], [0.3, 0.6], [1.0, 0.6]],
+        "color": [[0.0, [1.0, 0.5, 0.0]], [1.0, [0.2, 0.4, 1.0]]]
+    });
+    edited.transfer_function = serde_json::from_value(tf).expect("tf");
+    gpu.set_transfer_function(edited.transfer_function.clone())
+        .expect("set tf");
+    let after = gpu.render().expect("frame");
+    let cpu = Renderer::new(&edited, volume, 0).expect("cpu").render(None);
+    assert_agrees(
+        "edited transfer function",
+        &after.image,
+        &cpu.image,
+        40.0,
+        64.0,
+    );
+    let (changed, _) = compare(&after.image, &before.image);
+    assert!(changed > 10.0, "the edit changed nothing ({changed}/255)");
+    // The occupancy followed the edit: skipping still samples what the new TF shows.
+    assert_ne!(after.samples, before.samples);
+}

@@ -161,15 +161,24 @@ impl Renderer {
                 r.interpolation
             )),
         });
+        let occupancy = self.occupancy_for(&cells);
+        Some((cells, occupancy))
+    }
+
+    /// The occupancy of `cells` under the current classification (with proximity distances
+    /// when the scene asks for them).
+    fn occupancy_for(&self, cells: &Macrocells) -> Occupancy {
+        let r = &self.scene.render;
         let visibility = match r.mode {
             Mode::Isosurface => Visibility::Iso(self.integrator().iso_value),
             _ => Visibility::Opacity(&self.lut),
         };
-        let mut occupancy = self.pool.install(|| Occupancy::build(&cells, visibility));
+        let occupancy = self.pool.install(|| Occupancy::build(cells, visibility));
         if r.acceleration.proximity {
-            occupancy = occupancy.with_distances();
+            occupancy.with_distances()
+        } else {
+            occupancy
         }
-        Some((cells, occupancy))
     }
 
     /// Fraction of macrocells visible under the current classification (`None` without
@@ -213,6 +222,31 @@ impl Renderer {
         scene.validate()?;
         self.camera = place_camera(&scene, &self.volume)?;
         self.scene = scene;
+        Ok(())
+    }
+
+    /// Replaces the transfer function: rebuilds the tables and the occupancy under it (the
+    /// macrocells' value bounds stay), nothing per volume. What a transfer-function editor
+    /// calls on every edit.
+    pub fn set_transfer_function(
+        &mut self,
+        spec: crate::scene::TransferFunctionSpec,
+    ) -> Result<()> {
+        let mut scene = self.scene.clone();
+        scene.transfer_function = spec;
+        scene.validate()?;
+        let tf = scene.transfer_function.resolve()?;
+        let (lut, display_lut, preintegrated, gradient_opacity) = tables(&scene, &self.volume, &tf);
+        self.scene = scene;
+        self.tf = tf;
+        self.lut = lut;
+        self.display_lut = display_lut;
+        self.preintegrated = preintegrated;
+        self.gradient_opacity = gradient_opacity;
+        if let Some((cells, _)) = self.skipping.take() {
+            let occupancy = self.occupancy_for(&cells);
+            self.skipping = Some((cells, occupancy));
+        }
         Ok(())
     }
 

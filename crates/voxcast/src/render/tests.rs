@@ -574,3 +574,44 @@ fn patient_views_follow_the_volume_orientation() {
         r.camera().up
     );
 }
+
+#[test]
+fn a_new_transfer_function_renders_as_a_fresh_renderer_would() {
+    let text = include_str!("../../../../bench/scenes/sparse-blob.json");
+    let mut scene = Scene::from_json(text, std::path::Path::new("sparse-blob.json")).unwrap();
+    scene.image.width = 64;
+    scene.image.height = 64;
+    let volume = Arc::new(
+        scene
+            .load_volume(&|_| unreachable!("synthetic volumes only"))
+            .unwrap(),
+    );
+    let mut renderer = Renderer::new(&scene, volume.clone(), 2).unwrap();
+    let mut edited = scene.clone();
+    edited.transfer_function = serde_json::from_value(serde_json::json!({
+        "space": "normalized",
+        "opacity": [[0.0, 0.0], [0.2, 0.0], [0.3, 0.6], [1.0, 0.6]],
+        "color": [[0.0, [1.0, 0.5, 0.0]], [1.0, [0.2, 0.4, 1.0]]]
+    }))
+    .unwrap();
+    let fill_before = renderer.occupancy_fill();
+    renderer
+        .set_transfer_function(edited.transfer_function.clone())
+        .unwrap();
+    let fresh = Renderer::new(&edited, volume, 2).unwrap();
+    let (a, b) = (renderer.render(None), fresh.render(None));
+    assert_eq!(a.image.pixels, b.image.pixels);
+    assert_eq!(a.samples, b.samples);
+    assert_ne!(
+        renderer.occupancy_fill(),
+        fill_before,
+        "occupancy was rebuilt"
+    );
+    // An empty opacity list is refused and leaves the renderer as it was.
+    let bad =
+        serde_json::from_value(serde_json::json!({"opacity": [], "color": [[0.0, [1, 1, 1]]]}));
+    if let Ok(spec) = bad {
+        assert!(renderer.set_transfer_function(spec).is_err());
+        assert_eq!(renderer.render(None).image.pixels, b.image.pixels);
+    }
+}
