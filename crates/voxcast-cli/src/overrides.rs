@@ -76,6 +76,15 @@ pub struct Overrides {
     /// Acceleration techniques: default | none | a list such as ess,ert.
     #[arg(long, value_name = "LIST")]
     pub accel: Option<String>,
+    /// Presence acceleration threshold on pyramid maximum opacity (with --accel presence).
+    #[arg(long, value_name = "ALPHA")]
+    pub presence_threshold: Option<f64>,
+    /// Homogeneity acceleration threshold on pyramid RGBα range (with --accel homogeneity).
+    #[arg(long, value_name = "RANGE")]
+    pub homogeneity_threshold: Option<f64>,
+    /// β-acceleration: transmittance below which rays sample coarser levels (with --accel beta).
+    #[arg(long, value_name = "T")]
+    pub beta_threshold: Option<f64>,
 }
 
 /// Parses a scene-schema name (`"mip"`) into the engine's enum, naming the flag on error.
@@ -152,6 +161,15 @@ impl Overrides {
         }
         if let Some(v) = self.iso {
             r.iso_value = Some(v);
+        }
+        if let Some(v) = self.presence_threshold {
+            r.presence_threshold = v;
+        }
+        if let Some(v) = self.homogeneity_threshold {
+            r.homogeneity_threshold = v;
+        }
+        if let Some(v) = self.beta_threshold {
+            r.beta_threshold = v;
         }
         if let Some(v) = &self.refinement {
             r.refinement = schema_value("refinement", v)?;

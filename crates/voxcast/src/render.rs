@@ -8,12 +8,14 @@ use std::sync::Arc;
 use glam::{DVec3, Vec4};
 use rayon::prelude::*;
 
-use crate::accel::{Macrocells, Occupancy, SkipIntervals, Visibility};
+use crate::accel::{
+    DepthBounds, Macrocells, Occupancy, ParcBoxes, Pyramid, PyramidClass, SkipIntervals, Visibility,
+};
 use crate::camera::{intersect_box, orbit, Camera};
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::integrate::{GradientOpacity, Integrator, RayInput, Scratch};
-use crate::interval::{IndexRay, IntervalIterator, WholeRay};
+use crate::integrate::{GradientOpacity, Integrator, Lossy, RayInput, Scratch};
+use crate::interval::{IndexRay, Interval, IntervalIterator, WholeRay};
 use crate::sample::{
     prefilter_bspline, BSplineKernel, CatmullRomKernel, Cubic, Field, Interpolation, Nearest,
     Trilinear,
@@ -88,6 +90,11 @@ pub struct Renderer {
     camera: Camera,
     /// Empty-space skipping: block bounds (per volume) and occupancy (per transfer function).
     skipping: Option<(Macrocells, Occupancy)>,
+    /// PARC: the surface blocks of the occupancy (per transfer function).
+    parc: Option<ParcBoxes>,
+    /// Mean/min/max pyramids (per volume) and their classification (per transfer function),
+    /// for the lossy techniques.
+    pyramid: Option<(Pyramid, PyramidClass)>,
     pool: rayon::ThreadPool,
 }
 
@@ -139,17 +146,45 @@ impl Renderer {
             gradient_opacity,
             camera,
             skipping: None,
+            parc: None,
+            pyramid: None,
             pool,
         };
         renderer.skipping = renderer.build_skipping();
+        if scene.render.acceleration.parc {
+            renderer.parc = renderer
+                .skipping
+                .as_ref()
+                .map(|(_, o)| renderer.pool.install(|| ParcBoxes::build(o)));
+        }
+        renderer.pyramid = renderer.build_pyramid();
         Ok(renderer)
+    }
+
+    /// The pyramids when a lossy technique is on and the scene composites front to back
+    /// (the only integrator that uses them).
+    fn build_pyramid(&self) -> Option<(Pyramid, PyramidClass)> {
+        let r = &self.scene.render;
+        if !r.acceleration.lossy()
+            || r.mode != Mode::Composite
+            || r.compositing != crate::scene::Compositing::FrontToBack
+        {
+            return None;
+        }
+        let dims = self.volume.grid().dims;
+        self.pool.install(|| {
+            let pyramid = with_voxels!(self.volume.data(), |v| Pyramid::build(v, dims));
+            let class = PyramidClass::build(&pyramid, &self.display_lut);
+            (!pyramid.is_empty()).then_some((pyramid, class))
+        })
     }
 
     /// Macrocells and occupancy when the scene asks for empty-space skipping and its mode
     /// can use it (composite and isosurface; projections look at every value).
     fn build_skipping(&self) -> Option<(Macrocells, Occupancy)> {
         let r = &self.scene.render;
-        if !r.acceleration.ess || !matches!(r.mode, Mode::Composite | Mode::Isosurface) {
+        let wanted = r.acceleration.ess || r.acceleration.parc;
+        if !wanted || !matches!(r.mode, Mode::Composite | Mode::Isosurface) {
             return None;
         }
         let dims = self.volume.grid().dims;
@@ -216,27 +251,84 @@ impl Renderer {
         Ok(())
     }
 
-    /// Bytes held beyond the volume itself (prefilter coefficients, tables).
+    /// Bytes held beyond the volume itself: the sum of [`Renderer::memory`].
     pub fn extra_bytes(&self) -> usize {
-        self.skipping
-            .as_ref()
-            .map_or(0, |(c, o)| c.bytes() + o.flags.len())
-            + self.coefficients.as_ref().map_or(0, |c| c.len() * 4)
-            + (self.lut.len() + self.display_lut.len()) * 16
+        self.memory().iter().map(|m| m.1).sum()
+    }
+
+    /// Bytes held beyond the volume, per structure (zero for those not built):
+    /// `coefficients` (tricubic prefilter), `tables` (classification, pre-integration,
+    /// gradient opacity), `macrocells`, `occupancy`, `distances` (proximity clouds),
+    /// `parc_boxes` (surface blocks) and `parc_buffers` (the two per-pixel depth buffers,
+    /// allocated per frame), `pyramid` (mean/min/max levels) and `pyramid_class` (per-cell
+    /// max α and RGBα range). The first five after `tables` and the PARC ones are the
+    /// lossless structures.
+    pub fn memory(&self) -> Vec<(&'static str, usize)> {
+        let (cells, occupancy, distances) = self.skipping.as_ref().map_or((0, 0, 0), |(c, o)| {
+            (c.bytes(), o.flags.len(), o.distances.len())
+        });
+        let tables = (self.lut.len() + self.display_lut.len()) * 16
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
+            + self.gradient_opacity.as_ref().map_or(0, |_| 1024 * 4);
+        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        vec![
+            (
+                "coefficients",
+                self.coefficients.as_ref().map_or(0, |c| c.len() * 4),
+            ),
+            ("tables", tables),
+            ("macrocells", cells),
+            ("occupancy", occupancy),
+            ("distances", distances),
+            ("parc_boxes", self.parc.as_ref().map_or(0, ParcBoxes::bytes)),
+            ("parc_buffers", self.parc.as_ref().map_or(0, |_| w * h * 8)),
+            ("pyramid", self.pyramid.as_ref().map_or(0, |p| p.0.bytes())),
+            (
+                "pyramid_class",
+                self.pyramid.as_ref().map_or(0, |p| p.1.bytes()),
+            ),
+        ]
+    }
+
+    /// PARC's depth buffers for the current view (`None` unless `parc` is on and the mode
+    /// can skip): the per-frame work, public so that its cost can be timed on its own.
+    pub fn depth_bounds(&self) -> Option<DepthBounds> {
+        let boxes = self.parc.as_ref()?;
+        let grid = self.volume.grid();
+        let (lo, hi) = grid.bounds();
+        let margin = self.integrator().step;
+        Some(self.pool.install(|| {
+            DepthBounds::build(
+                boxes,
+                &self.camera,
+                lo,
+                DVec3::from(grid.spacing),
+                margin,
+                |x, y| {
+                    let input = self.ray_input(x, y)?;
+                    let ray = self.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
+                    let inside = intersect_box(&ray, lo, hi).is_some_and(|(t0, _)| t0 <= 0.0);
+                    Some((input.ray, input.length, inside))
+                },
+            )
+        }))
     }
 
     /// Renders one frame.
     pub fn render(&self, progress: Option<Progress>) -> Frame {
+        let bounds = self.depth_bounds();
+        let bounds = bounds.as_ref();
         match &self.skipping {
-            Some((_, occupancy)) => {
+            Some((_, occupancy)) if self.scene.render.acceleration.ess => {
                 let skip = SkipIntervals {
                     occupancy,
                     margin: self.integrator().step,
                 };
-                with_field!(self, |field| self.render_with(field, &skip, progress))
+                with_field!(self, |field| self
+                    .render_with(field, &skip, bounds, progress))
             }
-            None => with_field!(self, |field| self.render_with(field, &WholeRay, progress)),
+            _ => with_field!(self, |field| self
+                .render_with(field, &WholeRay, bounds, progress)),
         }
     }
 
@@ -253,9 +345,14 @@ impl Renderer {
         let direction = (ray.direction / spacing).as_vec3a();
         let r = &self.scene.render;
         let offset = if r.jitter { jitter(r.seed, x, y) } else { 0.5 };
+        let length = (t1 - t0) as f32;
         Some(RayInput {
             ray: IndexRay { origin, direction },
-            length: (t1 - t0) as f32,
+            length,
+            span: Interval {
+                t0: 0.0,
+                t1: length,
+            },
             view: ray.direction.as_vec3a(),
             offset,
             random: r.seed ^ ((x as u64) << 32 | y as u64).wrapping_mul(0xd1b5_4a32_d192_ed03),
@@ -320,6 +417,17 @@ impl Renderer {
                     r.roulette_survival as f32,
                 )
             }),
+            lossy: self.pyramid.as_ref().map(|(pyramid, class)| {
+                let a = &r.acceleration;
+                let on = |flag: bool, v: f64| if flag { v as f32 } else { 0.0 };
+                Lossy {
+                    pyramid,
+                    class,
+                    presence: on(a.presence, r.presence_threshold),
+                    homogeneity: on(a.homogeneity, r.homogeneity_threshold),
+                    beta: on(a.beta, r.beta_threshold),
+                }
+            }),
         }
     }
 
@@ -327,13 +435,14 @@ impl Renderer {
     /// analytic field, say, as the reference that filters are measured against). The field
     /// is addressed in this volume's grid indices.
     pub fn render_field<F: Field>(&self, field: &F) -> Frame {
-        self.render_with(field, &WholeRay, None)
+        self.render_with(field, &WholeRay, None, None)
     }
 
     fn render_with<F: Field, I: IntervalIterator>(
         &self,
         field: &F,
         intervals: &I,
+        bounds: Option<&DepthBounds>,
         progress: Option<Progress>,
     ) -> Frame {
         let (w, h) = (self.camera.width, self.camera.height);
@@ -352,7 +461,15 @@ impl Renderer {
                     let mut samples = 0u64;
                     for y in y0..y1 {
                         for x in x0..x1 {
-                            let c = match self.ray_input(x, y) {
+                            let mut input = self.ray_input(x, y);
+                            if let (Some(input), Some(b)) = (&mut input, bounds) {
+                                input.span = b.span(x, y);
+                                if !(input.span.t0 < input.span.t1) {
+                                    pixels.push(Vec4::ZERO);
+                                    continue;
+                                }
+                            }
+                            let c = match input {
                                 Some(input) => integrator.integrate(
                                     field,
                                     intervals,

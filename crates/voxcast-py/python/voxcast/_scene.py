@@ -23,7 +23,8 @@ PathLike = Union[str, "os.PathLike[str]"]
 #: `render` keys of the scene schema (besides `shading`).
 RENDER_KEYS = ("mode", "step", "interpolation", "iso_value", "classification", "compositing",
                "early_termination", "jitter", "seed", "refinement", "acceleration",
-               "roulette_threshold", "roulette_survival")
+               "roulette_threshold", "roulette_survival", "presence_threshold",
+               "homogeneity_threshold", "beta_threshold")
 #: `image` keys of the scene schema.
 IMAGE_KEYS = ("width", "height", "background", "composite_background")
 #: `render.shading` keys of the scene schema.

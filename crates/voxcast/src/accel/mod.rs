@@ -4,15 +4,23 @@
 //! the blocks the current transfer function makes visible (per transfer function, rebuilt in
 //! milliseconds); [`SkipIntervals`] walks the block grid with a 3D DDA and hands the
 //! integrators only the occupied stretches, on the same sample lattice, so skipping changes
-//! no pixel.
+//! no pixel. [`ParcBoxes`] and [`DepthBounds`] are PARC's per-pixel first and last depths of
+//! the visible blocks (per frame). [`Pyramid`] and [`PyramidClass`] are the mean/min/max
+//! pyramids and their classification, for the lossy techniques of [DH92].
 
 mod dda;
 mod macrocell;
 mod occupancy;
+mod parc;
+mod pyramid;
 
 pub use dda::SkipIntervals;
 pub use macrocell::{Macrocells, BLOCK};
 pub use occupancy::{Occupancy, Visibility};
+pub use parc::{DepthBounds, ParcBoxes, PixelRay};
+pub use pyramid::{Level, Pyramid, PyramidClass, RangeTable, MAX_LEVELS};
 
+#[cfg(test)]
+mod lossy_tests;
 #[cfg(test)]
 mod tests;

@@ -29,6 +29,7 @@ const ESS_ONLY: Acceleration = Acceleration {
     ess: true,
     rr: false,
     proximity: false,
+    ..Acceleration::NONE
 };
 
 #[test]
@@ -152,6 +153,7 @@ fn acceleration_names_parse() {
             ess: false,
             rr: false,
             proximity: false,
+            ..Acceleration::NONE
         }
     );
 }
@@ -172,6 +174,7 @@ fn russian_roulette_is_unbiased() {
         ess: false,
         rr: true,
         proximity: false,
+        ..Acceleration::NONE
     };
     let mut sum = vec![glam::Vec4::ZERO; reference.image.pixels.len()];
     let mut errors = Vec::new();

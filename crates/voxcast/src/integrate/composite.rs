@@ -18,7 +18,7 @@ impl Integrator<'_> {
     /// segment end point (pre-integration reuses it as the next segment's front).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn segment<F: Field>(
+    pub(super) fn segment<F: Field>(
         &self,
         field: &F,
         input: &RayInput,

@@ -6,7 +6,10 @@
 
 mod composite;
 mod isosurface;
+mod lossy;
 mod projection;
+
+pub use lossy::Lossy;
 
 use glam::{Vec3A, Vec4};
 
@@ -116,6 +119,8 @@ pub struct Integrator<'a> {
     pub refinement: Refinement,
     /// Russian roulette: (transmittance below which rays play, survival probability).
     pub roulette: Option<(f32, f32)>,
+    /// The lossy pyramid techniques (presence, homogeneity, β), when any is on.
+    pub lossy: Option<Lossy<'a>>,
 }
 
 /// A uniform number in [0, 1) from a ray's stream: splitmix64 of (seed, draw).
@@ -182,6 +187,9 @@ pub struct RayInput {
     pub offset: f32,
     /// Seed of this ray's random stream (Russian roulette), fixed per (scene seed, pixel).
     pub random: u64,
+    /// The stretch to sample, within `[0, length]`: all of it, unless PARC clipped it to the
+    /// data. The lattice still runs from 0, so clipping moves no sample.
+    pub span: Interval,
 }
 
 /// Reusable per-thread storage, so no ray allocates.
@@ -202,14 +210,15 @@ impl Integrator<'_> {
         samples: &mut u64,
     ) -> Vec4 {
         let lattice = Lattice::new(input.length, self.step, input.offset);
-        let span = Interval {
-            t0: 0.0,
-            t1: input.length,
-        };
+        let span = input.span;
         match self.mode {
-            Mode::Composite => {
-                self.composite(field, intervals, input, &lattice, span, scratch, samples)
-            }
+            Mode::Composite => match (&self.lossy, self.compositing) {
+                // Decided once per ray: the plain loop never sees the lossy techniques.
+                (Some(lossy), Compositing::FrontToBack) => {
+                    self.composite_lossy(lossy, field, intervals, input, &lattice, span, samples)
+                }
+                _ => self.composite(field, intervals, input, &lattice, span, scratch, samples),
+            },
             Mode::Mip | Mode::Minip | Mode::Average => {
                 self.project(field, intervals, input, &lattice, span, samples)
             }

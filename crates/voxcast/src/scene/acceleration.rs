@@ -18,6 +18,18 @@ pub struct Acceleration {
     /// `proximity`: proximity clouds [CS94], a distance map that lets skipping rays jump
     /// across empty space (needs `ess`; lossless).
     pub proximity: bool,
+    /// `parc`: PARC [SA95], per-pixel first and last depths of the non-empty macrocells, so
+    /// rays start and stop at the data (lossless; composes with `ess`).
+    pub parc: bool,
+    /// `presence`: presence acceleration [DH92], one coarse-mean sample across pyramid cells
+    /// whose maximum opacity is below `render.presence_threshold` (lossy).
+    pub presence: bool,
+    /// `homogeneity`: homogeneity acceleration [DH92], one coarse-mean sample across pyramid
+    /// cells whose RGBα range is below `render.homogeneity_threshold` (lossy).
+    pub homogeneity: bool,
+    /// `beta`: β-acceleration [DH92], coarser mean levels and longer steps once transmittance
+    /// falls below `render.beta_threshold` (lossy).
+    pub beta: bool,
 }
 
 impl Acceleration {
@@ -27,6 +39,10 @@ impl Acceleration {
         ess: true,
         rr: false,
         proximity: true,
+        parc: false,
+        presence: false,
+        homogeneity: false,
+        beta: false,
     };
     /// The plain ray caster: no skipping, no termination.
     pub const NONE: Acceleration = Acceleration {
@@ -34,9 +50,13 @@ impl Acceleration {
         ess: false,
         rr: false,
         proximity: false,
+        parc: false,
+        presence: false,
+        homogeneity: false,
+        beta: false,
     };
     /// Technique names, with what each does.
-    pub const TECHNIQUES: [(&'static str, &'static str); 4] = [
+    pub const TECHNIQUES: [(&'static str, &'static str); 8] = [
         ("ert", "early ray termination at render.early_termination"),
         (
             "ess",
@@ -47,6 +67,22 @@ impl Acceleration {
             "Russian roulette past render.roulette_threshold, survival render.roulette_survival",
         ),
         ("proximity", "proximity clouds: a distance map over the macrocells lets rays jump empty space (with ess)"),
+        (
+            "parc",
+            "PARC: per-pixel first/last depth of non-empty macrocells clips each ray",
+        ),
+        (
+            "presence",
+            "presence acceleration: one coarse sample where pyramid max opacity < render.presence_threshold (lossy)",
+        ),
+        (
+            "homogeneity",
+            "homogeneity acceleration: one coarse sample where pyramid RGBα range < render.homogeneity_threshold (lossy)",
+        ),
+        (
+            "beta",
+            "β-acceleration: coarser levels once transmittance < render.beta_threshold (lossy)",
+        ),
     ];
 
     /// Parses `"default"`, `"none"` or names separated by commas (`"ess,ert"`).
@@ -67,6 +103,10 @@ impl Acceleration {
                 "ess" => a.ess = true,
                 "rr" => a.rr = true,
                 "proximity" => a.proximity = true,
+                "parc" => a.parc = true,
+                "presence" => a.presence = true,
+                "homogeneity" => a.homogeneity = true,
+                "beta" => a.beta = true,
                 "default" => {
                     a.ert = true;
                     a.ess = true;
@@ -102,7 +142,24 @@ impl Acceleration {
         if self.proximity {
             v.push("proximity");
         }
+        if self.parc {
+            v.push("parc");
+        }
+        if self.presence {
+            v.push("presence");
+        }
+        if self.homogeneity {
+            v.push("homogeneity");
+        }
+        if self.beta {
+            v.push("beta");
+        }
         v
+    }
+
+    /// True when a lossy pyramid technique (presence, homogeneity, β) is on.
+    pub fn lossy(&self) -> bool {
+        self.presence || self.homogeneity || self.beta
     }
 }
 

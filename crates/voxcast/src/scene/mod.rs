@@ -351,6 +351,15 @@ pub struct RenderSpec {
     /// Russian roulette: the probability a ray survives each roulette (its later light is
     /// divided by it, so the expected image is unchanged).
     pub roulette_survival: f64,
+    /// Presence acceleration (`presence`): pyramid cells whose largest opacity (per
+    /// `unit_distance`) is below this are crossed with one coarse sample (0 = never).
+    pub presence_threshold: f64,
+    /// Homogeneity acceleration (`homogeneity`): pyramid cells whose classified RGBα range
+    /// (largest channel's max − min) is below this are crossed with one coarse sample.
+    pub homogeneity_threshold: f64,
+    /// β-acceleration (`beta`): once a ray's transmittance falls below this it samples mean
+    /// level 1 at twice the step, one level coarser at each further halving (0 = never).
+    pub beta_threshold: f64,
 }
 
 impl Default for RenderSpec {
@@ -370,6 +379,9 @@ impl Default for RenderSpec {
             acceleration: Acceleration::DEFAULT,
             roulette_threshold: 0.9,
             roulette_survival: 0.5,
+            presence_threshold: 0.01,
+            homogeneity_threshold: 0.02,
+            beta_threshold: 0.1,
         }
     }
 }

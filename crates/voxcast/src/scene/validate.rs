@@ -45,6 +45,18 @@ impl Scene {
                 format!("must be in (0, 1], got {}", r.roulette_survival),
             ));
         }
+        for (key, v) in [
+            ("presence_threshold", r.presence_threshold),
+            ("homogeneity_threshold", r.homogeneity_threshold),
+            ("beta_threshold", r.beta_threshold),
+        ] {
+            if !(0.0..1.0).contains(&v) {
+                return Err(Error::invalid(
+                    format!("render.{key}"),
+                    format!("must be in [0, 1) (0 = lossless), got {v}"),
+                ));
+            }
+        }
         if r.mode == Mode::Isosurface {
             match r.iso_value {
                 None => {

@@ -1,0 +1,253 @@
+//! PARC, geometry-based skipping [SA95]: per frame, the first and last depth at which each
+//! pixel's ray meets a non-empty macrocell (the paper's two depth buffers), so rays start
+//! and stop at the data.
+//!
+//! The CPU version here rasterizes boxes instead of polygons: per transfer function it keeps
+//! the *surface* blocks (visible blocks with an empty or outside face neighbour; a ray can
+//! only enter or leave the visible set through one of them), and per frame it projects each
+//! surface block's box to its pixel rectangle and, for every pixel in it, intersects the
+//! pixel's own ray with the box exactly. The nearest entry and farthest exit over the boxes
+//! are the depth bounds. Work per frame: the projected area of the surface blocks, in bands
+//! of rows over the thread pool; memory: 8 bytes per pixel and 12 per surface block.
+
+use glam::{DVec3, Vec3A};
+use rayon::prelude::*;
+
+use super::{Occupancy, BLOCK};
+use crate::camera::{Camera, Projection};
+use crate::interval::{IndexRay, Interval};
+
+/// Rows per band of the per-frame pass (one task each).
+const BAND: u32 = 16;
+
+/// The boxes PARC rasterizes: the surface blocks of an occupancy (per transfer function).
+#[derive(Clone, Debug)]
+pub struct ParcBoxes {
+    /// Block coordinates of the surface blocks.
+    pub blocks: Vec<[u32; 3]>,
+}
+
+impl ParcBoxes {
+    /// The visible blocks of `occupancy` with at least one face neighbour that is empty or
+    /// outside the grid. A ray that first meets the visible set does so on a face of one of
+    /// these (an interior block's faces all touch visible blocks, which the ray met first or
+    /// at the same distance, boxes being closed), and likewise where it last leaves it.
+    pub fn build(occupancy: &Occupancy) -> ParcBoxes {
+        let [bx, by, bz] = occupancy.blocks;
+        let visible = |i: i64, j: i64, k: i64| {
+            i >= 0
+                && j >= 0
+                && k >= 0
+                && i < bx as i64
+                && j < by as i64
+                && k < bz as i64
+                && occupancy.get(i as usize, j as usize, k as usize)
+        };
+        let blocks = (0..bx * by * bz)
+            .into_par_iter()
+            .filter_map(|b| {
+                let (i, j, k) = (
+                    (b % bx) as i64,
+                    ((b / bx) % by) as i64,
+                    (b / (bx * by)) as i64,
+                );
+                let surface = visible(i, j, k)
+                    && !(visible(i - 1, j, k)
+                        && visible(i + 1, j, k)
+                        && visible(i, j - 1, k)
+                        && visible(i, j + 1, k)
+                        && visible(i, j, k - 1)
+                        && visible(i, j, k + 1));
+                surface.then_some([i as u32, j as u32, k as u32])
+            })
+            .collect();
+        ParcBoxes { blocks }
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.blocks.len() * 12
+    }
+}
+
+/// What the per-frame pass needs of a pixel's ray: its index-space ray from the volume
+/// entry, its length inside the volume, and whether it starts inside the volume (the eye or
+/// the orthographic image plane is in it), where PARC must leave the ray whole.
+pub type PixelRay = (IndexRay, f32, bool);
+
+/// The two depth buffers of one frame: per pixel, the stretch of its ray (distances from
+/// the volume entry, as [`crate::integrate::RayInput::span`]) that may meet visible data.
+/// An empty stretch has `t0 > t1`.
+#[derive(Clone, Debug)]
+pub struct DepthBounds {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Per pixel, row by row.
+    pub spans: Vec<Interval>,
+}
+
+/// Pixel position of world point `p` (x right, y down, pixel centres at +0.5), or `None`
+/// behind the eye.
+fn project(camera: &Camera, p: DVec3) -> Option<(f64, f64)> {
+    let d = p - camera.eye;
+    let (u, v) = match camera.projection {
+        Projection::Perspective => {
+            let z = d.dot(camera.forward);
+            if z <= 1e-9 {
+                return None;
+            }
+            (d.dot(camera.right) / z, d.dot(camera.up) / z)
+        }
+        Projection::Orthographic => (d.dot(camera.right), d.dot(camera.up)),
+    };
+    let (w, h) = (camera.width as f64, camera.height as f64);
+    let aspect = w / h;
+    let x = (u / (aspect * camera.half_height) + 1.0) * 0.5 * w;
+    let y = (1.0 - v / camera.half_height) * 0.5 * h;
+    Some((x, y))
+}
+
+/// Entry and exit distances of `ray` through the closed box `[lo, hi]`, if it meets it.
+#[inline]
+fn slab(ray: &IndexRay, lo: Vec3A, hi: Vec3A) -> Option<(f32, f32)> {
+    let (mut near, mut far) = (f32::NEG_INFINITY, f32::INFINITY);
+    for a in 0..3 {
+        let (o, d) = (ray.origin[a], ray.direction[a]);
+        if d != 0.0 {
+            let (t1, t2) = ((lo[a] - o) / d, (hi[a] - o) / d);
+            near = near.max(t1.min(t2));
+            far = far.min(t1.max(t2));
+        } else if o < lo[a] || o > hi[a] {
+            return None;
+        }
+    }
+    (near <= far).then_some((near, far))
+}
+
+impl DepthBounds {
+    /// The depth bounds of the frame `camera` sees, from the surface blocks `boxes` of a
+    /// grid whose point (0, 0, 0) is at world `lo` with `spacing`; each stretch is widened
+    /// by `margin` (one step, as the skipping DDA does) and clipped to the ray's length.
+    /// `rays` gives each pixel's ray (`None` when it misses the volume). Runs on the
+    /// current rayon pool.
+    pub fn build<R>(
+        boxes: &ParcBoxes,
+        camera: &Camera,
+        lo: DVec3,
+        spacing: DVec3,
+        margin: f32,
+        rays: R,
+    ) -> DepthBounds
+    where
+        R: Fn(u32, u32) -> Option<PixelRay> + Sync,
+    {
+        let (w, h) = (camera.width, camera.height);
+        let b = BLOCK as f32;
+        // Each box's pixel rectangle, padded by a pixel against rounding; a box reaching
+        // behind the eye covers the whole image.
+        let rects: Vec<[i64; 4]> = boxes
+            .blocks
+            .par_iter()
+            .map(|c| {
+                let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+                for corner in 0..8 {
+                    let idx = DVec3::new(
+                        (c[0] + (corner & 1)) as f64,
+                        (c[1] + ((corner >> 1) & 1)) as f64,
+                        (c[2] + ((corner >> 2) & 1)) as f64,
+                    ) * BLOCK as f64;
+                    match project(camera, lo + idx * spacing) {
+                        Some((x, y)) => {
+                            x0 = x0.min(x);
+                            y0 = y0.min(y);
+                            x1 = x1.max(x);
+                            y1 = y1.max(y);
+                        }
+                        None => return [0, 0, w as i64 - 1, h as i64 - 1],
+                    }
+                }
+                [
+                    (x0.floor() as i64 - 1).max(0),
+                    (y0.floor() as i64 - 1).max(0),
+                    (x1.ceil() as i64 + 1).min(w as i64 - 1),
+                    (y1.ceil() as i64 + 1).min(h as i64 - 1),
+                ]
+            })
+            .collect();
+        let bands = h.div_ceil(BAND);
+        let spans: Vec<Vec<Interval>> = (0..bands)
+            .into_par_iter()
+            .map(|band| {
+                let (r0, r1) = (band * BAND, ((band + 1) * BAND).min(h));
+                let n = ((r1 - r0) * w) as usize;
+                let mut pixel_rays = Vec::with_capacity(n);
+                // (near, far) per pixel; near = −∞ marks a ray PARC leaves whole.
+                let mut depth = vec![(f32::INFINITY, f32::NEG_INFINITY); n];
+                for y in r0..r1 {
+                    for x in 0..w {
+                        let r = rays(x, y);
+                        if let Some((_, _, true)) = r {
+                            depth[((y - r0) * w + x) as usize] = (f32::NEG_INFINITY, f32::INFINITY);
+                        }
+                        pixel_rays.push(r);
+                    }
+                }
+                for (c, rect) in boxes.blocks.iter().zip(&rects) {
+                    if rect[3] < r0 as i64 || rect[1] >= r1 as i64 || rect[0] > rect[2] {
+                        continue;
+                    }
+                    let blo = Vec3A::new(c[0] as f32, c[1] as f32, c[2] as f32) * b;
+                    let bhi = blo + Vec3A::splat(b);
+                    for y in rect[1].max(r0 as i64)..=rect[3].min(r1 as i64 - 1) {
+                        let row = (y as u32 - r0) * w;
+                        for x in rect[0]..=rect[2] {
+                            let i = (row + x as u32) as usize;
+                            let Some((ray, _, false)) = &pixel_rays[i] else {
+                                continue;
+                            };
+                            if let Some((t0, t1)) = slab(ray, blo, bhi) {
+                                let d = &mut depth[i];
+                                d.0 = d.0.min(t0);
+                                d.1 = d.1.max(t1);
+                            }
+                        }
+                    }
+                }
+                pixel_rays
+                    .iter()
+                    .zip(&depth)
+                    .map(|(r, &(near, far))| match r {
+                        None => Interval { t0: 1.0, t1: 0.0 },
+                        Some((_, length, _)) => Interval {
+                            t0: (near - margin).max(0.0),
+                            t1: (far + margin).min(*length),
+                        },
+                    })
+                    .collect()
+            })
+            .collect();
+        DepthBounds {
+            width: w,
+            height: h,
+            spans: spans.into_iter().flatten().collect(),
+        }
+    }
+
+    /// The stretch of pixel (x, y)'s ray to sample.
+    #[inline]
+    pub fn span(&self, x: u32, y: u32) -> Interval {
+        self.spans[(y * self.width + x) as usize]
+    }
+
+    /// Bytes held (the two depth buffers).
+    pub fn bytes(&self) -> usize {
+        self.spans.len() * 8
+    }
+
+    /// Pixels whose rays meet no visible data.
+    pub fn empty_pixels(&self) -> usize {
+        self.spans.iter().filter(|s| !(s.t0 < s.t1)).count()
+    }
+}

@@ -1,0 +1,217 @@
+//! The lossy pyramid techniques of [DH92] in front-to-back compositing: presence and
+//! homogeneity acceleration (one sample of a coarser mean level across a pyramid cell that is
+//! nearly transparent or nearly uniform) and β-acceleration (coarser levels and longer steps
+//! as transmittance falls). A ray takes this path only when one of them is on (the choice is
+//! made once per ray, in [`Integrator::integrate`]), so the plain loop is untouched.
+//!
+//! Every sample still stands for whole segments of the ray's [`Lattice`]: a coarse sample
+//! replaces n consecutive segments and its opacity is corrected for their length,
+//! α = 1 − (1 − α_step)ⁿ, so the optical depth of the distance covered is kept. Where no
+//! cell qualifies, the samples are exactly the plain path's, so thresholds of 0 reproduce its
+//! image bit for bit.
+
+use std::ops::ControlFlow;
+
+use glam::{Vec3A, Vec4};
+
+use super::{uniform, Integrator, Lattice, RayInput};
+use crate::accel::{Pyramid, PyramidClass};
+use crate::interval::{Interval, IntervalIterator};
+use crate::sample::Field;
+use crate::shade::RayShader;
+
+/// The pyramids and thresholds of the lossy techniques, resolved per frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Lossy<'a> {
+    /// Mean, min and max levels of the volume.
+    pub pyramid: &'a Pyramid,
+    /// Per-cell maximum opacity and RGBα range under the current transfer function.
+    pub class: &'a PyramidClass,
+    /// Presence acceleration: cells with max α below this take one coarse sample (0 = off).
+    pub presence: f32,
+    /// Homogeneity acceleration: cells with RGBα range below this take one coarse sample.
+    pub homogeneity: f32,
+    /// β-acceleration: transmittance below which rays use level 1 (halving per level; 0 = off).
+    pub beta: f32,
+}
+
+impl Lossy<'_> {
+    /// The coarsest level (0 = none) whose cell around `p` passes presence or homogeneity.
+    /// Both criteria only grow with the level (a parent's bounds hold its children's), so the
+    /// climb stops at the first failure.
+    #[inline]
+    fn region_level(&self, p: Vec3A) -> usize {
+        let mut level = 0;
+        while level < self.pyramid.len() {
+            let l = self.pyramid.level(level + 1);
+            let c = l.cell_of(p);
+            let ok = self.class.max_alpha[level][c] < self.presence
+                || self.class.range[level][c] < self.homogeneity;
+            if !ok {
+                break;
+            }
+            level += 1;
+        }
+        level
+    }
+
+    /// The β level for transmittance `t`: 1 below `beta`, one more at each halving.
+    #[inline]
+    fn beta_level(&self, transmittance: f32) -> usize {
+        let mut level = 0;
+        let mut below = self.beta;
+        while level < self.pyramid.len() && transmittance < below {
+            level += 1;
+            below *= 0.5;
+        }
+        level
+    }
+}
+
+/// Where the ray leaves the closed box `[lo, hi]` (index space) it is inside at `t`.
+#[inline]
+fn box_exit(input: &RayInput, t: f32, lo: Vec3A, hi: Vec3A) -> f32 {
+    let p = input.ray.at(t);
+    let d = input.ray.direction;
+    let mut exit = f32::INFINITY;
+    for a in 0..3 {
+        if d[a] > 0.0 {
+            exit = exit.min(t + (hi[a] - p[a]) / d[a]);
+        } else if d[a] < 0.0 {
+            exit = exit.min(t + (lo[a] - p[a]) / d[a]);
+        }
+    }
+    exit
+}
+
+impl Integrator<'_> {
+    /// One classified, opacity-corrected, shaded sample of mean level `level` standing for
+    /// the stretch `[t0, t0 + len]` (post-classified: the level holds values, not colours).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn coarse_segment(
+        &self,
+        pyramid: &Pyramid,
+        level: usize,
+        input: &RayInput,
+        shader: Option<&RayShader>,
+        t0: f32,
+        len: f32,
+    ) -> Vec4 {
+        let l = pyramid.level(level);
+        let p = input.ray.at(t0 + 0.5 * len);
+        let mut c = self.lut.lookup(l.value(p));
+        if c.w > 0.0 {
+            let a = 1.0 - (1.0 - c.w.min(1.0)).powf(len / self.step);
+            c *= a / c.w;
+            if self.shader.is_some() || self.gradient_opacity.is_some() {
+                let g = l.gradient(p, self.inv_two_spacing);
+                if let Some(go) = self.gradient_opacity {
+                    c *= go.factor(g.length());
+                }
+                if let Some(shader) = shader {
+                    c = shader.shade(c, g, self.min_gradient);
+                }
+            }
+        }
+        c
+    }
+
+    /// Front-to-back compositing with the lossy techniques of `self.lossy`.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn composite_lossy<F: Field, I: IntervalIterator>(
+        &self,
+        lossy: &Lossy,
+        field: &F,
+        intervals: &I,
+        input: &RayInput,
+        lattice: &Lattice,
+        span: Interval,
+        samples: &mut u64,
+    ) -> Vec4 {
+        let shader = self.shader.map(|s| s.along(input.view));
+        let mut cache = (f32::NAN, 0.0);
+        let mut colour = Vec4::ZERO;
+        let mut transmittance = 1.0f32;
+        let mut draws = 0u64;
+        let floor = 1.0 - self.termination;
+        let step = lattice.step;
+        let base = input.ray.at(lattice.offset * step);
+        let delta = input.ray.direction * step;
+        let regions = lossy.presence > 0.0 || lossy.homogeneity > 0.0;
+        let _ = intervals.walk(&input.ray, span, |iv| {
+            let range = lattice.segments(iv);
+            let mut k = range.start;
+            while k < range.end {
+                let (t, len) = lattice.sample(k);
+                let p = if k < lattice.full {
+                    base + delta * k as f32
+                } else {
+                    input.ray.at(t)
+                };
+                let beta = if lossy.beta > 0.0 {
+                    lossy.beta_level(transmittance)
+                } else {
+                    0
+                };
+                let region = if regions { lossy.region_level(p) } else { 0 };
+                // How many segments this sample stands for, and at which level.
+                let (n, level) = if region > 0 && region >= beta {
+                    let (lo, hi) = lossy
+                        .pyramid
+                        .level(region)
+                        .cell_box(lossy.pyramid.level(region).cell_of(p));
+                    let exit = box_exit(input, t, lo, hi);
+                    let end = lattice.segments(Interval { t0: t, t1: exit }).end;
+                    (end.saturating_sub(k).max(1), region)
+                } else if beta > 0 {
+                    (1u32 << beta, beta)
+                } else {
+                    (1, 0)
+                };
+                let n = n.min(range.end - k);
+                let c = if n == 1 {
+                    // A lone segment gains nothing from a coarse value: take the plain sample.
+                    self.segment(
+                        field,
+                        input,
+                        shader.as_ref(),
+                        lattice,
+                        t,
+                        len,
+                        p,
+                        &mut cache,
+                    )
+                } else {
+                    let t0 = k as f32 * step;
+                    let last = k + n - 1;
+                    let len = if last < lattice.full {
+                        n as f32 * step
+                    } else {
+                        (lattice.full - k) as f32 * step + lattice.last
+                    };
+                    self.coarse_segment(lossy.pyramid, level, input, shader.as_ref(), t0, len)
+                };
+                k += n;
+                *samples += 1;
+                colour += c * transmittance;
+                transmittance *= 1.0 - c.w;
+                if transmittance <= floor {
+                    return ControlFlow::Break(());
+                }
+                if let Some((below, survival)) = self.roulette {
+                    if transmittance < below {
+                        // As the plain path: survivors carry 1/p of the light from here on.
+                        draws += 1;
+                        if uniform(input.random, draws) >= survival {
+                            return ControlFlow::Break(());
+                        }
+                        transmittance /= survival;
+                    }
+                }
+            }
+            ControlFlow::Continue(())
+        });
+        colour
+    }
+}
