@@ -58,9 +58,22 @@ struct Report {
     msamples_per_s: f64,
     volume_bytes: usize,
     extra_bytes: usize,
+    /// Bytes per structure beyond the volume (`Renderer::memory`).
+    memory: std::collections::BTreeMap<&'static str, usize>,
+    /// PARC's per-frame depth-bound pass alone, median over `frames` (with `parc`).
+    parc_ms: Option<f64>,
     acceleration: Vec<&'static str>,
     occupancy_fill: Option<f64>,
     effective_scene: serde_json::Value,
+}
+
+/// The median of sorted, non-empty `v`.
+fn median_of(v: &[f64]) -> f64 {
+    if v.len() % 2 == 1 {
+        v[v.len() / 2]
+    } else {
+        0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
+    }
 }
 
 /// Runs the command.
@@ -86,11 +99,19 @@ pub fn run(args: Args) -> Result<()> {
     }
     let mut sorted = times.clone();
     sorted.sort_by(f64::total_cmp);
-    let median = if sorted.len() % 2 == 1 {
-        sorted[sorted.len() / 2]
-    } else {
-        0.5 * (sorted[sorted.len() / 2 - 1] + sorted[sorted.len() / 2])
-    };
+    let median = median_of(&sorted);
+    // PARC's per-view work, timed on its own (it is also inside every frame above).
+    let parc_ms = renderer.depth_bounds().map(|_| {
+        let mut t: Vec<f64> = (0..args.frames)
+            .map(|_| {
+                let t = Instant::now();
+                std::hint::black_box(renderer.depth_bounds());
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        median_of(&t)
+    });
     let msamples = last.samples as f64 / (median / 1e3) / 1e6;
     let threads = if args.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -125,6 +146,8 @@ pub fn run(args: Args) -> Result<()> {
         msamples_per_s: msamples,
         volume_bytes: renderer.volume().bytes(),
         extra_bytes: renderer.extra_bytes(),
+        memory: renderer.memory().into_iter().collect(),
+        parc_ms,
         acceleration: scene.render.acceleration.names(),
         occupancy_fill: renderer.occupancy_fill(),
         effective_scene: serde_json::to_value(&scene)?,
@@ -141,6 +164,18 @@ pub fn run(args: Args) -> Result<()> {
         if report.acceleration.is_empty() { "none".to_string() } else { report.acceleration.join(",") },
         report.samples_per_frame,
         report.extra_bytes
+    );
+    let memory: Vec<String> = renderer
+        .memory()
+        .iter()
+        .filter(|m| m.1 > 0)
+        .map(|(name, bytes)| format!("{name}={bytes}"))
+        .collect();
+    println!(
+        "memory_bytes volume={} {}{}",
+        report.volume_bytes,
+        memory.join(" "),
+        parc_ms.map_or(String::new(), |ms| format!(" parc_ms={ms:.2}"))
     );
     println!(
         "voxcast median_ms={median:.1} min_ms={:.1} frames={} Msamples_per_s={msamples:.1}",

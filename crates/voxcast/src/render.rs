@@ -290,27 +290,37 @@ impl Renderer {
         ]
     }
 
-    /// PARC's depth buffers for the current view (`None` unless `parc` is on and the mode
-    /// can skip): the per-frame work, public so that its cost can be timed on its own.
+    /// PARC's depth buffers for the current view: the per-frame work, public so that its
+    /// cost can be timed on its own. `None` unless `parc` is on and the mode can skip, and
+    /// for views whose rays may start inside the volume (the eye in it, or an orthographic
+    /// image plane through it), which PARC leaves whole.
     pub fn depth_bounds(&self) -> Option<DepthBounds> {
         let boxes = self.parc.as_ref()?;
         let grid = self.volume.grid();
         let (lo, hi) = grid.bounds();
+        let c = &self.camera;
+        let starts_inside = match c.projection {
+            crate::camera::Projection::Perspective => {
+                c.eye.cmpge(lo).all() && c.eye.cmple(hi).all()
+            }
+            // Some ray starts inside unless the whole box lies beyond the image plane.
+            crate::camera::Projection::Orthographic => (0..8).any(|i| {
+                let corner = DVec3::new(
+                    if i & 1 == 0 { lo.x } else { hi.x },
+                    if i & 2 == 0 { lo.y } else { hi.y },
+                    if i & 4 == 0 { lo.z } else { hi.z },
+                );
+                (corner - c.eye).dot(c.forward) <= 0.0
+            }),
+        };
+        if starts_inside {
+            return None;
+        }
         let margin = self.integrator().step;
         Some(self.pool.install(|| {
-            DepthBounds::build(
-                boxes,
-                &self.camera,
-                lo,
-                DVec3::from(grid.spacing),
-                margin,
-                |x, y| {
-                    let input = self.ray_input(x, y)?;
-                    let ray = self.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
-                    let inside = intersect_box(&ray, lo, hi).is_some_and(|(t0, _)| t0 <= 0.0);
-                    Some((input.ray, input.length, inside))
-                },
-            )
+            DepthBounds::build(boxes, c, lo, DVec3::from(grid.spacing), margin, |x, y| {
+                self.ray_input(x, y).map(|input| (input.ray, input.length))
+            })
         }))
     }
 

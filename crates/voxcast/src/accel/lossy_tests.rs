@@ -169,7 +169,8 @@ fn pyramid_classes_bound_the_cells() {
     use crate::sample::Field;
     for (l, level) in p.levels.iter().enumerate() {
         for c in (0..level.mean.len()).step_by(7) {
-            let (lo, _) = level.cell_box(c);
+            let d = level.dims;
+            let (lo, _) = level.cell_box([c % d[0], (c / d[0]) % d[1], c / (d[0] * d[1])]);
             for q in [0.0, 0.3, 0.77, 1.0] {
                 let x = lo + glam::Vec3A::splat(q * level.scale as f32);
                 if x.max_element() > 64.0 {

@@ -17,7 +17,7 @@ mod pyramid;
 pub use dda::SkipIntervals;
 pub use macrocell::{Macrocells, BLOCK};
 pub use occupancy::{Occupancy, Visibility};
-pub use parc::{DepthBounds, ParcBoxes, PixelRay};
+pub use parc::{DepthBounds, ParcBoxes};
 pub use pyramid::{Level, Pyramid, PyramidClass, RangeTable, MAX_LEVELS};
 
 #[cfg(test)]

@@ -70,11 +70,6 @@ impl ParcBoxes {
     }
 }
 
-/// What the per-frame pass needs of a pixel's ray: its index-space ray from the volume
-/// entry, its length inside the volume, and whether it starts inside the volume (the eye or
-/// the orthographic image plane is in it), where PARC must leave the ray whole.
-pub type PixelRay = (IndexRay, f32, bool);
-
 /// The two depth buffers of one frame: per pixel, the stretch of its ray (distances from
 /// the volume entry, as [`crate::integrate::RayInput::span`]) that may meet visible data.
 /// An empty stretch has `t0 > t1`.
@@ -109,28 +104,12 @@ fn project(camera: &Camera, p: DVec3) -> Option<(f64, f64)> {
     Some((x, y))
 }
 
-/// Entry and exit distances of `ray` through the closed box `[lo, hi]`, if it meets it.
-#[inline]
-fn slab(ray: &IndexRay, lo: Vec3A, hi: Vec3A) -> Option<(f32, f32)> {
-    let (mut near, mut far) = (f32::NEG_INFINITY, f32::INFINITY);
-    for a in 0..3 {
-        let (o, d) = (ray.origin[a], ray.direction[a]);
-        if d != 0.0 {
-            let (t1, t2) = ((lo[a] - o) / d, (hi[a] - o) / d);
-            near = near.max(t1.min(t2));
-            far = far.min(t1.max(t2));
-        } else if o < lo[a] || o > hi[a] {
-            return None;
-        }
-    }
-    (near <= far).then_some((near, far))
-}
-
 impl DepthBounds {
     /// The depth bounds of the frame `camera` sees, from the surface blocks `boxes` of a
     /// grid whose point (0, 0, 0) is at world `lo` with `spacing`; each stretch is widened
     /// by `margin` (one step, as the skipping DDA does) and clipped to the ray's length.
-    /// `rays` gives each pixel's ray (`None` when it misses the volume). Runs on the
+    /// `rays` gives each pixel's ray and its length (`None` when it misses the volume); no
+    /// ray may start inside the volume (the caller leaves such views unclipped). Runs on the
     /// current rayon pool.
     pub fn build<R>(
         boxes: &ParcBoxes,
@@ -141,7 +120,7 @@ impl DepthBounds {
         rays: R,
     ) -> DepthBounds
     where
-        R: Fn(u32, u32) -> Option<PixelRay> + Sync,
+        R: Fn(u32, u32) -> Option<(IndexRay, f32)> + Sync,
     {
         let (w, h) = (camera.width, camera.height);
         let b = BLOCK as f32;
@@ -177,53 +156,79 @@ impl DepthBounds {
             })
             .collect();
         let bands = h.div_ceil(BAND);
+        // Boxes widened a little, so that a ray grazing a face (or lying in its plane, where
+        // the slab arithmetic gives NaN) still counts as meeting it.
+        let eps = 1e-3;
         let spans: Vec<Vec<Interval>> = (0..bands)
             .into_par_iter()
             .map(|band| {
                 let (r0, r1) = (band * BAND, ((band + 1) * BAND).min(h));
                 let n = ((r1 - r0) * w) as usize;
-                let mut pixel_rays = Vec::with_capacity(n);
-                // (near, far) per pixel; near = −∞ marks a ray PARC leaves whole.
-                let mut depth = vec![(f32::INFINITY, f32::NEG_INFINITY); n];
-                for y in r0..r1 {
-                    for x in 0..w {
-                        let r = rays(x, y);
-                        if let Some((_, _, true)) = r {
-                            depth[((y - r0) * w + x) as usize] = (f32::NEG_INFINITY, f32::INFINITY);
-                        }
-                        pixel_rays.push(r);
+                // Structure of arrays: origin, inverse direction, length (−1: misses).
+                let (mut o, mut inv, mut len) =
+                    (vec![[0f32; 3]; n], vec![[0f32; 3]; n], vec![-1f32; n]);
+                // Only pixels under some box need their ray: the others see no data.
+                let mut covered = vec![false; n];
+                for rect in &rects {
+                    if rect[3] < r0 as i64 || rect[1] >= r1 as i64 || rect[0] > rect[2] {
+                        continue;
+                    }
+                    for y in rect[1].max(r0 as i64)..=rect[3].min(r1 as i64 - 1) {
+                        let row = ((y as u32 - r0) * w) as usize;
+                        covered[row + rect[0] as usize..=row + rect[2] as usize].fill(true);
                     }
                 }
+                for y in r0..r1 {
+                    for x in 0..w {
+                        let i = ((y - r0) * w + x) as usize;
+                        if !covered[i] {
+                            continue;
+                        }
+                        if let Some((ray, length)) = rays(x, y) {
+                            o[i] = ray.origin.to_array();
+                            inv[i] = ray.direction.recip().to_array();
+                            len[i] = length;
+                        }
+                    }
+                }
+                let (mut near, mut far) = (vec![f32::INFINITY; n], vec![f32::NEG_INFINITY; n]);
                 for (c, rect) in boxes.blocks.iter().zip(&rects) {
                     if rect[3] < r0 as i64 || rect[1] >= r1 as i64 || rect[0] > rect[2] {
                         continue;
                     }
-                    let blo = Vec3A::new(c[0] as f32, c[1] as f32, c[2] as f32) * b;
-                    let bhi = blo + Vec3A::splat(b);
+                    let lo = (Vec3A::new(c[0] as f32, c[1] as f32, c[2] as f32) * b
+                        - Vec3A::splat(eps))
+                    .to_array();
+                    let hi = (Vec3A::from(lo) + Vec3A::splat(b + 2.0 * eps)).to_array();
                     for y in rect[1].max(r0 as i64)..=rect[3].min(r1 as i64 - 1) {
-                        let row = (y as u32 - r0) * w;
-                        for x in rect[0]..=rect[2] {
-                            let i = (row + x as u32) as usize;
-                            let Some((ray, _, false)) = &pixel_rays[i] else {
-                                continue;
-                            };
-                            if let Some((t0, t1)) = slab(ray, blo, bhi) {
-                                let d = &mut depth[i];
-                                d.0 = d.0.min(t0);
-                                d.1 = d.1.max(t1);
+                        let row = ((y as u32 - r0) * w) as usize;
+                        let (x0, x1) = (row + rect[0] as usize, row + rect[2] as usize + 1);
+                        for i in x0..x1 {
+                            // The slab test; min/max drop the NaN of 0·∞.
+                            let (mut t0, mut t1) = (f32::NEG_INFINITY, f32::INFINITY);
+                            for a in 0..3 {
+                                let ta = (lo[a] - o[i][a]) * inv[i][a];
+                                let tb = (hi[a] - o[i][a]) * inv[i][a];
+                                t0 = t0.max(ta.min(tb));
+                                t1 = t1.min(ta.max(tb));
+                            }
+                            if t0 <= t1 {
+                                near[i] = near[i].min(t0);
+                                far[i] = far[i].max(t1);
                             }
                         }
                     }
                 }
-                pixel_rays
-                    .iter()
-                    .zip(&depth)
-                    .map(|(r, &(near, far))| match r {
-                        None => Interval { t0: 1.0, t1: 0.0 },
-                        Some((_, length, _)) => Interval {
-                            t0: (near - margin).max(0.0),
-                            t1: (far + margin).min(*length),
-                        },
+                (0..n)
+                    .map(|i| {
+                        if len[i] < 0.0 {
+                            Interval { t0: 1.0, t1: 0.0 }
+                        } else {
+                            Interval {
+                                t0: (near[i] - margin).max(0.0),
+                                t1: (far[i] + margin).min(len[i]),
+                            }
+                        }
                     })
                     .collect()
             })

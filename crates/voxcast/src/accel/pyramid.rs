@@ -44,26 +44,23 @@ impl Level {
         i + self.dims[0] * (j + self.dims[1] * k)
     }
 
-    /// The cell holding fine grid position `p` (clamped onto the level).
+    /// The cell holding fine grid position `p` (clamped onto the level), as coordinates.
     #[inline(always)]
-    pub fn cell_of(&self, p: Vec3A) -> usize {
-        let s = self.scale as f32;
-        let c = |x: f32, n: usize| ((x / s).max(0.0) as usize).min(n - 1);
-        self.index(
+    pub fn cell_of(&self, p: Vec3A) -> [usize; 3] {
+        // 1/scale is exact (a power of two), so this is the division, without dividing.
+        let s = 1.0 / self.scale as f32;
+        let c = |x: f32, n: usize| ((x * s).max(0.0) as usize).min(n - 1);
+        [
             c(p.x, self.dims[0]),
             c(p.y, self.dims[1]),
             c(p.z, self.dims[2]),
-        )
+        ]
     }
 
-    /// The closed box of cell `cell` in fine grid indices, lower and upper corner.
-    pub fn cell_box(&self, cell: usize) -> (Vec3A, Vec3A) {
-        let [nx, ny, _] = self.dims;
-        let c = Vec3A::new(
-            (cell % nx) as f32,
-            ((cell / nx) % ny) as f32,
-            (cell / (nx * ny)) as f32,
-        );
+    /// The closed box of cell `c` in fine grid indices, lower and upper corner.
+    #[inline(always)]
+    pub fn cell_box(&self, c: [usize; 3]) -> (Vec3A, Vec3A) {
+        let c = Vec3A::new(c[0] as f32, c[1] as f32, c[2] as f32);
         let s = self.scale as f32;
         (c * s, (c + 1.0) * s)
     }

@@ -36,23 +36,28 @@ pub struct Lossy<'a> {
 }
 
 impl Lossy<'_> {
-    /// The coarsest level (0 = none) whose cell around `p` passes presence or homogeneity.
+    /// The coarsest level (0 = none) whose cell around `p` (at distance `t`) passes presence
+    /// or homogeneity, and where the ray leaves that cell (for 0: the failing level-1 cell).
     /// Both criteria only grow with the level (a parent's bounds hold its children's), so the
     /// climb stops at the first failure.
     #[inline]
-    fn region_level(&self, p: Vec3A) -> usize {
+    fn region(&self, p: Vec3A, input: &RayInput, t: f32, inv: Vec3A) -> (usize, f32) {
         let mut level = 0;
+        let mut cell = self.pyramid.level(1).cell_of(p);
         while level < self.pyramid.len() {
             let l = self.pyramid.level(level + 1);
             let c = l.cell_of(p);
-            let ok = self.class.max_alpha[level][c] < self.presence
-                || self.class.range[level][c] < self.homogeneity;
+            let i = l.index(c[0], c[1], c[2]);
+            let ok = self.class.max_alpha[level][i] < self.presence
+                || self.class.range[level][i] < self.homogeneity;
             if !ok {
                 break;
             }
+            cell = c;
             level += 1;
         }
-        level
+        let (lo, hi) = self.pyramid.level(level.max(1)).cell_box(cell);
+        (level, box_exit(input, t, lo, hi, inv))
     }
 
     /// The β level for transmittance `t`: 1 below `beta`, one more at each halving.
@@ -68,17 +73,18 @@ impl Lossy<'_> {
     }
 }
 
-/// Where the ray leaves the closed box `[lo, hi]` (index space) it is inside at `t`.
+/// Where the ray (inverse index-space direction `inv`) leaves the closed box `[lo, hi]` it
+/// is inside at `t`.
 #[inline]
-fn box_exit(input: &RayInput, t: f32, lo: Vec3A, hi: Vec3A) -> f32 {
+fn box_exit(input: &RayInput, t: f32, lo: Vec3A, hi: Vec3A, inv: Vec3A) -> f32 {
     let p = input.ray.at(t);
     let d = input.ray.direction;
     let mut exit = f32::INFINITY;
     for a in 0..3 {
         if d[a] > 0.0 {
-            exit = exit.min(t + (hi[a] - p[a]) / d[a]);
+            exit = exit.min(t + (hi[a] - p[a]) * inv[a]);
         } else if d[a] < 0.0 {
-            exit = exit.min(t + (lo[a] - p[a]) / d[a]);
+            exit = exit.min(t + (lo[a] - p[a]) * inv[a]);
         }
     }
     exit
@@ -102,7 +108,14 @@ impl Integrator<'_> {
         let p = input.ray.at(t0 + 0.5 * len);
         let mut c = self.lut.lookup(l.value(p));
         if c.w > 0.0 {
-            let a = 1.0 - (1.0 - c.w.min(1.0)).powf(len / self.step);
+            let n = len / self.step;
+            // Whole segments (all but a ray's last stretch): repeated squaring, not powf.
+            let keep = if n == n.round() {
+                (1.0 - c.w.min(1.0)).powi(n as i32)
+            } else {
+                (1.0 - c.w.min(1.0)).powf(n)
+            };
+            let a = 1.0 - keep;
             c *= a / c.w;
             if self.shader.is_some() || self.gradient_opacity.is_some() {
                 let g = l.gradient(p, self.inv_two_spacing);
@@ -139,11 +152,15 @@ impl Integrator<'_> {
         let base = input.ray.at(lattice.offset * step);
         let delta = input.ray.direction * step;
         let regions = lossy.presence > 0.0 || lossy.homogeneity > 0.0;
+        let plain = self.classification == crate::transfer::Classification::Post
+            && shader.is_none()
+            && self.gradient_opacity.is_none();
+        let inv = input.ray.direction.recip();
         let _ = intervals.walk(&input.ray, span, |iv| {
             let range = lattice.segments(iv);
             let mut k = range.start;
             while k < range.end {
-                let (t, len) = lattice.sample(k);
+                let (t, _) = lattice.sample(k);
                 let p = if k < lattice.full {
                     base + delta * k as f32
                 } else {
@@ -154,59 +171,95 @@ impl Integrator<'_> {
                 } else {
                     0
                 };
-                let region = if regions { lossy.region_level(p) } else { 0 };
-                // How many segments this sample stands for, and at which level.
+                let (region, exit) = if regions {
+                    lossy.region(p, input, t, inv)
+                } else {
+                    (0, f32::INFINITY)
+                };
+                // How many segments the next sample stands for, and at which level; a region
+                // that fails at level 1 is sampled finely up to its exit (one check per cell).
                 let (n, level) = if region > 0 && region >= beta {
-                    let (lo, hi) = lossy
-                        .pyramid
-                        .level(region)
-                        .cell_box(lossy.pyramid.level(region).cell_of(p));
-                    let exit = box_exit(input, t, lo, hi);
                     let end = lattice.segments(Interval { t0: t, t1: exit }).end;
                     (end.saturating_sub(k).max(1), region)
                 } else if beta > 0 {
                     (1u32 << beta, beta)
                 } else {
-                    (1, 0)
+                    let end = lattice.segments(Interval { t0: t, t1: exit }).end;
+                    (end.saturating_sub(k).max(1), 0)
                 };
                 let n = n.min(range.end - k);
-                let c = if n == 1 {
-                    // A lone segment gains nothing from a coarse value: take the plain sample.
-                    self.segment(
-                        field,
-                        input,
-                        shader.as_ref(),
-                        lattice,
-                        t,
-                        len,
-                        p,
-                        &mut cache,
-                    )
-                } else {
+                if level > 0 && n > 1 {
                     let t0 = k as f32 * step;
-                    let last = k + n - 1;
-                    let len = if last < lattice.full {
+                    let len = if k + n <= lattice.full {
                         n as f32 * step
                     } else {
                         (lattice.full - k) as f32 * step + lattice.last
                     };
-                    self.coarse_segment(lossy.pyramid, level, input, shader.as_ref(), t0, len)
-                };
-                k += n;
-                *samples += 1;
-                colour += c * transmittance;
-                transmittance *= 1.0 - c.w;
-                if transmittance <= floor {
-                    return ControlFlow::Break(());
-                }
-                if let Some((below, survival)) = self.roulette {
-                    if transmittance < below {
-                        // As the plain path: survivors carry 1/p of the light from here on.
-                        draws += 1;
-                        if uniform(input.random, draws) >= survival {
-                            return ControlFlow::Break(());
+                    let c =
+                        self.coarse_segment(lossy.pyramid, level, input, shader.as_ref(), t0, len);
+                    k += n;
+                    *samples += 1;
+                    colour += c * transmittance;
+                    transmittance *= 1.0 - c.w;
+                    if transmittance <= floor {
+                        return ControlFlow::Break(());
+                    }
+                    if let Some((below, survival)) = self.roulette {
+                        if transmittance < below {
+                            draws += 1;
+                            if uniform(input.random, draws) >= survival {
+                                return ControlFlow::Break(());
+                            }
+                            transmittance /= survival;
                         }
-                        transmittance /= survival;
+                    }
+                    continue;
+                }
+                // Fine samples, exactly the plain path's, until the run ends or β would
+                // coarsen (a lone segment gains nothing from a coarse value).
+                let end = k + n;
+                let mut kf = k as f32;
+                while k < end {
+                    let c = if plain && k < lattice.full {
+                        self.lut.lookup(field.value(base + delta * kf))
+                    } else {
+                        let (t, len) = lattice.sample(k);
+                        let p = if k < lattice.full {
+                            base + delta * kf
+                        } else {
+                            input.ray.at(t)
+                        };
+                        self.segment(
+                            field,
+                            input,
+                            shader.as_ref(),
+                            lattice,
+                            t,
+                            len,
+                            p,
+                            &mut cache,
+                        )
+                    };
+                    k += 1;
+                    kf += 1.0;
+                    *samples += 1;
+                    colour += c * transmittance;
+                    transmittance *= 1.0 - c.w;
+                    if transmittance <= floor {
+                        return ControlFlow::Break(());
+                    }
+                    if let Some((below, survival)) = self.roulette {
+                        if transmittance < below {
+                            // As the plain path: survivors carry 1/p of the light from here on.
+                            draws += 1;
+                            if uniform(input.random, draws) >= survival {
+                                return ControlFlow::Break(());
+                            }
+                            transmittance /= survival;
+                        }
+                    }
+                    if transmittance < lossy.beta {
+                        break;
                     }
                 }
             }

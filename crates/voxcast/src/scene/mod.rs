@@ -380,7 +380,7 @@ impl Default for RenderSpec {
             roulette_threshold: 0.9,
             roulette_survival: 0.5,
             presence_threshold: 0.01,
-            homogeneity_threshold: 0.02,
+            homogeneity_threshold: 0.01,
             beta_threshold: 0.1,
         }
     }
