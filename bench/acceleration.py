@@ -169,7 +169,12 @@ def write_doc(results: dict, args) -> None:
             f"{mib(lossless)} ({100 * lossless / vol:.1f}%) | {mib(lossy.get('pyramid', 0))} | "
             f"{mib(lossy.get('pyramid_class', 0))} | {mib(src.get('tables', 0))} |")
     lines.append(FOOTER)
-    Path(args.doc).write_text("\n".join(lines) + "\n")
+    # Hand-written notes on a run live below the marker and survive regeneration.
+    doc = Path(args.doc)
+    notes = ""
+    if doc.exists() and NOTES in doc.read_text():
+        notes = doc.read_text().split(NOTES, 1)[1]
+    doc.write_text("\n".join(lines) + "\n" + NOTES + notes)
 
 
 def plot(results: dict) -> None:
@@ -269,6 +274,8 @@ The pyramids are large by construction: three f32 per cell over levels 1–5 is 
 voxel (43% of a float32 volume, 171% of a uint8 one) plus ≈ 1.14 bytes per voxel of per-transfer-
 function classes; they are built only when a lossy technique is on.
 """
+
+NOTES = "<!-- notes: hand-written below, kept by bench/acceleration.py -->\n"
 
 if __name__ == "__main__":
     main()
