@@ -28,6 +28,13 @@ impl AnyRenderer {
             let r = GpuRenderer::new(Arc::new(ctx), scene, volume.clone())
                 .with_context(|| format!("on the GPU {name}"))?;
             eprintln!("voxcast: rendering on the GPU: {name}");
+            let skipped = r.unsupported_techniques();
+            if !skipped.is_empty() {
+                eprintln!(
+                    "voxcast: note: the GPU path has no {}; it renders without (parc is lossless, the others then give the exact image)",
+                    skipped.join(", ")
+                );
+            }
             Ok(AnyRenderer::Gpu(Box::new(r)))
         };
         match scene.render.backend {
@@ -59,12 +66,27 @@ impl AnyRenderer {
         }
     }
 
-    /// Bytes held beyond the volume (on the GPU path: device bytes, volume textures included).
-    pub fn extra_bytes(&self) -> usize {
+    /// The CPU renderer, on the CPU path only.
+    pub fn cpu(&self) -> Option<&Renderer> {
         match self {
-            AnyRenderer::Cpu(r) => r.extra_bytes(),
-            AnyRenderer::Gpu(r) => r.device_bytes(),
+            AnyRenderer::Cpu(r) => Some(r),
+            AnyRenderer::Gpu(_) => None,
         }
+    }
+
+    /// Bytes held beyond the volume in host memory (the engine's structures).
+    pub fn extra_bytes(&self) -> usize {
+        self.engine().extra_bytes()
+    }
+
+    /// Named byte counts beyond the volume: the engine's structures, and on the GPU path
+    /// `gpu_device` (volume textures and tables on the device).
+    pub fn memory(&self) -> Vec<(&'static str, usize)> {
+        let mut m = self.engine().memory();
+        if let AnyRenderer::Gpu(r) = self {
+            m.push(("gpu_device", r.device_bytes()));
+        }
+        m
     }
 
     /// "cpu" or the adapter's name.

@@ -153,6 +153,22 @@ impl GpuRenderer {
         })
     }
 
+    /// The scene's acceleration techniques this path does not implement: PARC (lossless, so
+    /// the image is the same without it) and the lossy pyramid techniques (the GPU renders
+    /// those scenes exactly instead).
+    pub fn unsupported_techniques(&self) -> Vec<&'static str> {
+        let a = self.cpu.scene().render.acceleration;
+        [
+            ("parc", a.parc),
+            ("presence", a.presence),
+            ("homogeneity", a.homogeneity),
+            ("beta", a.beta),
+        ]
+        .into_iter()
+        .filter_map(|(name, on)| on.then_some(name))
+        .collect()
+    }
+
     /// The engine renderer holding the scene-side state (scene, camera, tables).
     pub fn cpu(&self) -> &Renderer {
         &self.cpu
@@ -545,7 +561,9 @@ fn shader_config(cpu: &Renderer, plan: &BrickPlan, texel: TexelFormat) -> Shader
         gradient_opacity: composite && integ.gradient_opacity.is_some(),
         // Bricked isosurfaces walk every sample: a crossing's refinement then never reaches
         // back further than one step, which the bricks' overlap covers.
-        skipping: cpu.skipping().is_some() && !(plan.is_bricked() && r.mode == Mode::Isosurface),
+        skipping: r.acceleration.ess
+            && cpu.skipping().is_some()
+            && !(plan.is_bricked() && r.mode == Mode::Isosurface),
         roulette: composite && integ.roulette.is_some(),
         jitter: r.jitter,
         bricked: plan.is_bricked(),
