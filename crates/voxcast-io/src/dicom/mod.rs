@@ -18,8 +18,9 @@
 //!   a sheared affine (k is not perpendicular to the slices), with a warning.
 //! * RescaleSlope/Intercept are applied by [`crate::rescale::apply`] (uint16 CT with intercept
 //!   −1024 becomes int16 Hounsfield units); slices with different rescales become float32.
-//! * Pixel data: native (little and big endian), RLE, JPEG baseline/extended/lossless and
-//!   JPEG 2000 (pure-Rust decoders). JPEG-LS needs CharLS (C++) and is refused clearly.
+//! * Pixel data: native (little and big endian), RLE, JPEG baseline/extended/lossless (pure
+//!   Rust) and JPEG 2000 (the C OpenJPEG, built from source by `openjpeg-sys`). JPEG-LS needs
+//!   CharLS (C++) and is refused clearly.
 //!   Greyscale only (SamplesPerPixel 1), 8/16/32 bits allocated.
 
 use std::path::{Path, PathBuf};
