@@ -429,6 +429,7 @@ fn dicom_small_multiframe_every_syntax() {
         "emri_small_RLE.dcm",
         "emri_small_big_endian.dcm",
         "emri_small_jpeg_2k_lossless.dcm",
+        "emri_small_jpeg_ls_lossless.dcm",
     ] {
         let Some(f) = load(&format!("dicom-small/{name}")) else {
             return;
@@ -445,10 +446,6 @@ fn dicom_small_multiframe_every_syntax() {
         // no positions or pixel spacing in these files: SpacingBetweenSlices 1.2 along k
         assert!((f.volume.grid().spacing[2] - 1.2).abs() < 1e-9, "{name}");
         assert!(!f.oriented);
-    }
-    if let Some(p) = data("dicom-small/emri_small_jpeg_ls_lossless.dcm") {
-        let e = read(&p, &ReadOptions::default()).unwrap_err().to_string();
-        assert!(e.contains("JPEG-LS"), "{e}");
     }
 }
 

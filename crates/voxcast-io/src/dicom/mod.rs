@@ -25,9 +25,12 @@
 
 use std::path::{Path, PathBuf};
 
+use dicom_core::value::Value as DicomValue;
 use dicom_dictionary_std::tags;
-use dicom_object::{InMemDicomObject, OpenFileOptions};
-use dicom_pixeldata::PixelDecoder;
+use dicom_encoding::adapters::{PixelDataObject, PixelDataReader};
+use dicom_encoding::transfer_syntax::{Codec, TransferSyntaxIndex};
+use dicom_object::{FileDicomObject, InMemDicomObject, OpenFileOptions};
+use dicom_transfer_syntax_registry::TransferSyntaxRegistry;
 use rayon::prelude::*;
 use voxcast::{Error, Result};
 
@@ -35,6 +38,7 @@ use crate::decode::{Buf, Endian, Scalar};
 use crate::geom;
 use crate::{Loaded, ReadOptions};
 
+mod codec;
 mod scan;
 
 /// Allowed variation of the gaps between slice positions, relative to their mean.
@@ -60,6 +64,10 @@ struct Header {
     slope: f64,
     inter: f64,
     between: Option<f64>,
+    /// The pixel data the pre-flight walk found (`None`: none, or the walk stopped early).
+    pixels: Option<scan::Pixels>,
+    /// The file's length in bytes.
+    file_len: u64,
 }
 
 fn s(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<String> {
@@ -99,14 +107,20 @@ fn in_group(
 }
 
 fn header(path: &Path) -> Result<Option<Header>> {
-    {
+    let (pixels, file_len) = {
         let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let file_len = f.metadata().map_err(|e| Error::io(path, e))?.len();
+        if file_len == 0 {
+            return Ok(None);
+        }
         // SAFETY: a read-only map, dropped before dicom-rs parses the file (voxcast never
         // writes to its inputs)
-        if let Ok(m) = unsafe { memmap2::Mmap::map(&f) } {
-            scan::check(&m, path)?;
+        let m = unsafe { memmap2::Mmap::map(&f) }.map_err(|e| Error::io(path, e))?;
+        match scan::check(&m, path)? {
+            scan::Scan::NotDicom => return Ok(None),
+            scan::Scan::Walked(px) => (px, file_len),
         }
-    }
+    };
     // dicom-rs is third-party code on hostile bytes: a panic in it becomes an error here
     let opened = std::panic::catch_unwind(|| {
         OpenFileOptions::new()
@@ -213,6 +227,8 @@ fn header(path: &Path) -> Result<Option<Header>> {
         slope,
         inter,
         between,
+        pixels,
+        file_len,
     }))
 }
 
@@ -497,17 +513,27 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         _ => Scalar::I32,
     };
     let frame_bytes = rows * cols * sc.size();
-    let decoded: Vec<Result<Vec<u8>>> = hs.par_iter().map(|h| pixels(h, frame_bytes)).collect();
-    let decoded: Vec<Vec<u8>> = decoded.into_iter().collect::<Result<_>>()?;
+    // what the headers claim, against the bytes the files hold, before anything is allocated
+    check_sizes(&hs, frame_bytes, path)?;
     let mut buf = Buf::zeroed(sc, count, path)?;
     {
-        let dst = buf.bytes_mut();
+        // each slice's place in the volume goes to the file that holds it: the files (and
+        // the frames of a multi-frame file) decode in parallel straight into the volume
+        let mut places: Vec<Option<&mut [u8]>> = buf
+            .bytes_mut()
+            .chunks_exact_mut(frame_bytes)
+            .map(Some)
+            .collect();
+        let mut jobs: Vec<Vec<(usize, &mut [u8])>> = hs.iter().map(|_| Vec::new()).collect();
         for (k, (hi, f, _)) in slices.iter().enumerate() {
-            dst[k * frame_bytes..(k + 1) * frame_bytes]
-                .copy_from_slice(&decoded[*hi][f * frame_bytes..(f + 1) * frame_bytes]);
+            if let Some(dst) = places.get_mut(k).and_then(Option::take) {
+                jobs[*hi].push((*f, dst));
+            }
         }
+        hs.par_iter()
+            .zip(jobs.into_par_iter())
+            .try_for_each(|(h, frames)| decode_file(h, frames, frame_bytes))?;
     }
-    drop(decoded);
     buf.to_native(Endian::Little);
     mask_bits(&mut buf, first.stored_bits, first.bits);
     let same_rescale = hs
@@ -531,49 +557,189 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     })
 }
 
-/// The decoded little-endian pixel bytes of one file, all frames.
-fn pixels(h: &Header, frame_bytes: usize) -> Result<Vec<u8>> {
-    let obj = dicom_object::open_file(&h.path)
-        .map_err(|e| Error::file(&h.path, format!("DICOM: {e}")))?;
-    let ts = obj
+/// A compressed series may decode to at most this many bytes per byte of compressed data
+/// present (beyond, it is taken for a corrupt or hostile "decompression bomb")…
+const MAX_RATIO: u64 = 1024;
+/// …or to this many bytes in all, whatever the ratio (a blank 4096² float frame).
+const FREE_BYTES: u64 = 64 << 20;
+/// The smallest tile of a JPEG 2000 codestream: its SOT and SOD markers.
+const J2K_TILE_BYTES: u64 = 14;
+
+/// Checks what the headers claim (frames × rows × columns × bytes) against the pixel data the
+/// files really hold, as the pre-flight walk measured them: native pixel data must hold every
+/// frame, an encapsulated one a fragment per frame at least, and the compressed files of the
+/// series may not decode to more than [`MAX_RATIO`] times their bytes (or [`FREE_BYTES`]).
+fn check_sizes(hs: &[Header], frame_bytes: usize, path: &Path) -> Result<()> {
+    let (mut need_c, mut have_c, mut frames_c) = (0u64, 0u64, 0u64);
+    for h in hs {
+        let need = (frame_bytes as u64).saturating_mul(h.frames as u64);
+        match h.pixels {
+            Some(px) if !px.encapsulated => {
+                if px.bytes < need {
+                    return Err(Error::file(
+                        &h.path,
+                        format!(
+                            "PixelData: {} bytes, but {} frames of {}×{} at {} bits need {need}",
+                            px.bytes, h.frames, h.cols, h.rows, h.bits
+                        ),
+                    ));
+                }
+            }
+            Some(px) => {
+                if px.fragments < h.frames as u64 {
+                    return Err(Error::file(
+                        &h.path,
+                        format!(
+                            "NumberOfFrames: {}, but the encapsulated PixelData holds {} fragments (a frame needs one at least)",
+                            h.frames, px.fragments
+                        ),
+                    ));
+                }
+                need_c = need_c.saturating_add(need);
+                have_c = have_c.saturating_add(px.bytes);
+                frames_c += h.frames as u64;
+            }
+            // not located by the walk: bounded by the whole file
+            None => {
+                need_c = need_c.saturating_add(need);
+                have_c = have_c.saturating_add(h.file_len);
+                frames_c += h.frames as u64;
+            }
+        }
+    }
+    if need_c > FREE_BYTES.max(have_c.saturating_mul(MAX_RATIO)) {
+        return Err(Error::file(
+            path,
+            format!(
+                "PixelData: {frames_c} compressed frames of {}×{} would decode to {need_c} bytes from {have_c} bytes of compressed data (more than {MAX_RATIO}:1): corrupt or hostile file",
+                hs[0].cols, hs[0].rows
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Decodes the frames `frames` (frame number, place in the volume) of one file into their
+/// places, as little-endian bytes.
+fn decode_file(h: &Header, mut frames: Vec<(usize, &mut [u8])>, frame_bytes: usize) -> Result<()> {
+    let e = |m: String| Error::file(&h.path, m);
+    let obj = dicom_object::open_file(&h.path).map_err(|x| e(format!("DICOM: {x}")))?;
+    let uid = obj
         .meta()
         .transfer_syntax()
         .trim_end_matches('\0')
         .to_string();
-    if ts.starts_with("1.2.840.10008.1.2.4.80") || ts.starts_with("1.2.840.10008.1.2.4.81") {
-        return Err(Error::file(&h.path, "TransferSyntaxUID: JPEG-LS is not supported (its decoder, CharLS, is C++); convert the series, e.g. with gdcmconv --raw"));
-    }
-    // the decoders of dicom-pixeldata 0.10 can panic on corrupt data (fuzzing found an
-    // out-of-bounds index in its RLE decoder): report that as a corrupt file
-    let decoded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        obj.decode_pixel_data().map(|px| px.into_data())
-    }));
-    let data = match decoded {
-        Ok(Ok(d)) => d,
-        Ok(Err(e)) => return Err(Error::file(&h.path, format!("PixelData ({ts}): {e}"))),
-        Err(_) => {
-            return Err(Error::file(
-                &h.path,
-                format!("PixelData ({ts}): corrupt compressed data (the decoder failed)"),
-            ))
+    let ts = TransferSyntaxRegistry
+        .get(&uid)
+        .ok_or_else(|| e(format!("TransferSyntaxUID: {uid} is not known")))?;
+    let px = obj
+        .element_opt(tags::PIXEL_DATA)
+        .ok()
+        .flatten()
+        .ok_or_else(|| e("PixelData: missing".into()))?;
+    match px.value() {
+        DicomValue::Primitive(v) => {
+            // native: every frame in a row (dicom-rs reads big-endian values into this
+            // machine's order)
+            let data = v.to_bytes();
+            let need = frame_bytes * h.frames;
+            if data.len() < need {
+                return Err(e(format!(
+                    "PixelData: {} bytes, {} frames of {}×{} need {need}",
+                    data.len(),
+                    h.frames,
+                    h.cols,
+                    h.rows
+                )));
+            }
+            for (f, dst) in frames {
+                dst.copy_from_slice(&data[f * frame_bytes..(f + 1) * frame_bytes]);
+            }
+            Ok(())
         }
-    };
-    let need = frame_bytes * h.frames;
-    if data.len() < need {
-        return Err(Error::file(
-            &h.path,
-            format!(
-                "PixelData: {} bytes decoded, {} frames of {}×{} need {need}",
-                data.len(),
-                h.frames,
-                h.cols,
-                h.rows
-            ),
-        ));
+        DicomValue::PixelSequence(seq) => {
+            let Codec::EncapsulatedPixelData(Some(reader), _) = ts.codec() else {
+                if uid.starts_with("1.2.840.10008.1.2.4.80")
+                    || uid.starts_with("1.2.840.10008.1.2.4.81")
+                {
+                    return Err(e("TransferSyntaxUID: JPEG-LS, and this build of voxcast-io has no JPEG-LS decoder (its `jpeg-ls` feature, CharLS, needs CMake and a C++ compiler); convert the series, e.g. with gdcmconv --raw".into()));
+                }
+                return Err(e(format!(
+                    "TransferSyntaxUID: {uid} ({}): no decoder for its pixel data",
+                    ts.name()
+                )));
+            };
+            if seq.fragments().len() < h.frames {
+                return Err(e(format!(
+                    "NumberOfFrames: {}, but the encapsulated PixelData holds {} fragments",
+                    h.frames,
+                    seq.fragments().len()
+                )));
+            }
+            let family = codec::family(&uid);
+            frames
+                .par_iter_mut()
+                .try_for_each(|(f, dst)| decode_frame(&obj, &**reader, family, *f, dst, h, &uid))
+        }
+        DicomValue::Sequence(_) => Err(e("PixelData: a sequence, not pixel data".into())),
     }
-    let mut data = data;
-    data.truncate(need);
-    Ok(data)
+}
+
+/// Decodes frame `f` of `obj` into `dst` after checking its codestream's header against the
+/// DICOM header.
+fn decode_frame(
+    obj: &FileDicomObject<InMemDicomObject>,
+    reader: &(dyn PixelDataReader + Send + Sync),
+    family: Option<codec::Family>,
+    f: usize,
+    dst: &mut [u8],
+    h: &Header,
+    uid: &str,
+) -> Result<()> {
+    let e = |m: String| Error::file(&h.path, format!("PixelData ({uid}) frame {f}: {m}"));
+    if let Some(family) = family {
+        let bytes = obj
+            .frame_pixel_data(f as u32)
+            .ok_or_else(|| e("not found among the fragments (basic offset table?)".into()))?;
+        let d = codec::declared(family, &bytes).map_err(e)?;
+        if (d.width as usize, d.height as usize, d.components) != (h.cols, h.rows, 1)
+            || d.precision > h.bits as u32
+        {
+            return Err(e(format!(
+                "the codestream says {}×{}, {} component(s) of {} bits; Columns/Rows/SamplesPerPixel/BitsAllocated say {}×{}, 1 of {}",
+                d.width, d.height, d.components, d.precision, h.cols, h.rows, h.bits
+            )));
+        }
+        if d.tiles > (bytes.len() as u64 / J2K_TILE_BYTES).max(1) {
+            return Err(e(format!(
+                "the codestream claims {} tiles in {} bytes",
+                d.tiles,
+                bytes.len()
+            )));
+        }
+    }
+    let mut out = Vec::new();
+    // the decoders are third-party code (some of it C) on hostile bytes; dicom-pixeldata 0.10's
+    // RLE decoder panicked on fuzzed data (an out-of-bounds index): a panic is a corrupt file
+    let done = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        reader.decode_frame(obj, f as u32, &mut out)
+    }));
+    match done {
+        Ok(Ok(())) => {}
+        Ok(Err(x)) => return Err(e(x.to_string())),
+        Err(_) => return Err(e("corrupt compressed data (the decoder failed)".into())),
+    }
+    if out.len() < dst.len() {
+        return Err(e(format!(
+            "{} bytes decoded, {}×{} need {}",
+            out.len(),
+            h.cols,
+            h.rows,
+            dst.len()
+        )));
+    }
+    dst.copy_from_slice(&out[..dst.len()]);
+    Ok(())
 }
 
 /// Clears bits above BitsStored (unsigned) or sign-extends from it (signed).

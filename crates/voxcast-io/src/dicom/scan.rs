@@ -1,7 +1,9 @@
 //! A pre-flight walk over a DICOM file's elements that refuses any element claiming more bytes
 //! than the file has left. dicom-rs allocates a value's claimed length before reading it, so a
 //! 600-byte file whose lengths were corrupted could make it allocate gigabytes; this walk
-//! costs one pass over the element headers (values are skipped, not read).
+//! costs one pass over the element headers (values are skipped, not read). It also records
+//! how many bytes of pixel data the file really holds ([`Pixels`]), so that the reader can
+//! check what the header claims (frames × rows × columns) before it allocates or decodes.
 
 use std::path::Path;
 
@@ -17,16 +19,37 @@ const SHORT: [&[u8; 2]; 21] = [
     b"SH", b"SL", b"SS", b"ST", b"TM", b"UI", b"UL", b"US",
 ];
 const UNDEFINED: u32 = 0xFFFF_FFFF;
+const PIXEL_DATA: (u16, u16) = (0x7FE0, 0x0010);
+
+/// The pixel data a file really holds (its last PixelData element: icon images in sequences
+/// come before the image's own).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Pixels {
+    /// Encapsulated (compressed fragments) rather than native.
+    pub encapsulated: bool,
+    /// Native: the value's length. Encapsulated: the fragments' bytes (no offset table).
+    pub bytes: u64,
+    /// Encapsulated: the number of fragments after the basic offset table.
+    pub fragments: u64,
+}
+
+/// What the walk found.
+#[derive(Debug, PartialEq, Eq)]
+pub(crate) enum Scan {
+    /// No DICM magic: not a DICOM file (dicom-rs would not open it either).
+    NotDicom,
+    /// Every element fits in the file; the pixel data, if there are any.
+    Walked(Option<Pixels>),
+}
 
 /// Walks the file meta group and the data set; `Err` names the element whose length lies.
-/// Files it cannot walk (no DICM magic, deflated data sets) are left to dicom-rs.
-pub(crate) fn check(b: &[u8], path: &Path) -> Result<()> {
+pub(crate) fn check(b: &[u8], path: &Path) -> Result<Scan> {
     let mut p = if b.len() >= 132 && &b[128..132] == b"DICM" {
         132
     } else if b.starts_with(b"DICM") {
         4
     } else {
-        return Ok(());
+        return Ok(Scan::NotDicom);
     };
     let u16le = |p: usize| u16::from_le_bytes([b[p], b[p + 1]]);
     let u32le = |p: usize| u32::from_le_bytes([b[p], b[p + 1], b[p + 2], b[p + 3]]);
@@ -82,15 +105,15 @@ pub(crate) fn check(b: &[u8], path: &Path) -> Result<()> {
             let mut z = std::io::Read::take(flate2::read::DeflateDecoder::new(&b[p..]), limit);
             std::io::Read::read_to_end(&mut z, &mut inflated)
                 .map_err(|e| Error::file(path, format!("DICOM deflated data set: {e}")))?;
-            return walk(&inflated, 0, true, false, path);
+            return walk(&inflated, 0, true, false, path).map(Scan::Walked);
         }
         _ => (true, false),
     };
-    walk(b, p, explicit, big, path)
+    walk(b, p, explicit, big, path).map(Scan::Walked)
 }
 
 /// Walks data set elements from `p` to the end of `b`.
-fn walk(b: &[u8], mut p: usize, explicit: bool, big: bool, path: &Path) -> Result<()> {
+fn walk(b: &[u8], mut p: usize, explicit: bool, big: bool, path: &Path) -> Result<Option<Pixels>> {
     let lie = |tag: (u16, u16), len: u64, left: usize| {
         Error::file(
             path,
@@ -117,6 +140,9 @@ fn walk(b: &[u8], mut p: usize, explicit: bool, big: bool, path: &Path) -> Resul
         }
     };
     let mut fragments = false; // inside encapsulated pixel data: items hold bytes, not elements
+    let mut pixels: Option<Pixels> = None;
+    // inside the PixelData's fragments: Some(items seen so far, the offset table included)
+    let mut in_pixels: Option<u64> = None;
     while p + 8 <= b.len() {
         let tag = (r16(p), r16(p + 2));
         if tag.0 == 0xFFFE {
@@ -128,8 +154,18 @@ fn walk(b: &[u8], mut p: usize, explicit: bool, big: bool, path: &Path) -> Resul
                         return Err(lie(tag, len as u64, b.len() - p));
                     }
                     p += len as usize;
+                    if let (Some(n), Some(px)) = (in_pixels.as_mut(), pixels.as_mut()) {
+                        if *n > 0 {
+                            px.fragments += 1;
+                            px.bytes += len as u64;
+                        }
+                        *n += 1;
+                    }
                 }
-                0xE0DD => fragments = false,
+                0xE0DD => {
+                    fragments = false;
+                    in_pixels = None;
+                }
                 _ => {} // an item of a sequence: its elements follow
             }
             continue;
@@ -149,12 +185,21 @@ fn walk(b: &[u8], mut p: usize, explicit: bool, big: bool, path: &Path) -> Resul
         };
         p += hdr;
         if len == UNDEFINED {
-            let is_seq = vr.map_or(tag != (0x7FE0, 0x0010), |v| &v == b"SQ");
+            let is_seq = vr.map_or(tag != PIXEL_DATA, |v| &v == b"SQ");
             if vr.is_some_and(|v| &v == b"UN") {
-                return Ok(()); // an implicit-VR sequence inside explicit data: stop walking
+                // an implicit-VR sequence inside explicit data: stop walking (the pixel data,
+                // if any follow, are not known)
+                return Ok(None);
             }
             if !is_seq {
                 fragments = true;
+                if tag == PIXEL_DATA {
+                    pixels = Some(Pixels {
+                        encapsulated: true,
+                        ..Pixels::default()
+                    });
+                    in_pixels = Some(0);
+                }
             }
             continue;
         }
@@ -169,7 +214,14 @@ fn walk(b: &[u8], mut p: usize, explicit: bool, big: bool, path: &Path) -> Resul
         if len as usize > b.len() - p {
             return Err(lie(tag, len as u64, b.len() - p));
         }
+        if tag == PIXEL_DATA {
+            pixels = Some(Pixels {
+                encapsulated: false,
+                bytes: len as u64,
+                fragments: 0,
+            });
+        }
         p += len as usize;
     }
-    Ok(())
+    Ok(pixels)
 }

@@ -1,0 +1,232 @@
+//! What a compressed frame's own header says about its size, read before its decoder runs.
+//!
+//! The decoders (OpenJPEG, CharLS, jpeg-decoder) allocate what their stream's header claims:
+//! a few hundred bytes of JPEG 2000 whose SIZ marker says 60000 × 60000 (or a million
+//! one-pixel tiles) make OpenJPEG allocate gigabytes. Each frame is therefore checked here
+//! against the DICOM header (Rows, Columns, SamplesPerPixel, BitsAllocated), whose total the
+//! reader has already bounded by the bytes present in the file.
+
+/// Image size and sample layout declared by a codestream.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Declared {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Components (samples per pixel).
+    pub components: u32,
+    /// Bits per sample.
+    pub precision: u32,
+    /// Tiles (JPEG 2000), 1 otherwise.
+    pub tiles: u64,
+}
+
+/// The codec family of a transfer syntax whose header can be read here, if any.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Family {
+    /// JPEG (baseline, extended, lossless) and JPEG-LS: SOFn marker.
+    Jpeg,
+    /// JPEG 2000 and High-Throughput JPEG 2000: SIZ marker.
+    Jpeg2000,
+}
+
+/// The family of transfer syntax `ts` (a UID), or `None` for the others (RLE, deflate, …).
+pub(crate) fn family(ts: &str) -> Option<Family> {
+    match ts {
+        "1.2.840.10008.1.2.4.50"
+        | "1.2.840.10008.1.2.4.51"
+        | "1.2.840.10008.1.2.4.57"
+        | "1.2.840.10008.1.2.4.70"
+        | "1.2.840.10008.1.2.4.80"
+        | "1.2.840.10008.1.2.4.81" => Some(Family::Jpeg),
+        "1.2.840.10008.1.2.4.90"
+        | "1.2.840.10008.1.2.4.91"
+        | "1.2.840.10008.1.2.4.92"
+        | "1.2.840.10008.1.2.4.93"
+        | "1.2.840.10008.1.2.4.201"
+        | "1.2.840.10008.1.2.4.202"
+        | "1.2.840.10008.1.2.4.203" => Some(Family::Jpeg2000),
+        _ => None,
+    }
+}
+
+/// Reads the frame header of `b` (one frame's bytes) for `family`; `Err` says what is wrong.
+pub(crate) fn declared(family: Family, b: &[u8]) -> Result<Declared, String> {
+    match family {
+        Family::Jpeg => jpeg(b),
+        Family::Jpeg2000 => j2k(b),
+    }
+}
+
+fn be16(b: &[u8], p: usize) -> Option<u32> {
+    Some(u16::from_be_bytes([*b.get(p)?, *b.get(p + 1)?]) as u32)
+}
+fn be32(b: &[u8], p: usize) -> Option<u32> {
+    Some(u32::from_be_bytes([
+        *b.get(p)?,
+        *b.get(p + 1)?,
+        *b.get(p + 2)?,
+        *b.get(p + 3)?,
+    ]))
+}
+
+/// JPEG and JPEG-LS: the first SOFn (C0–C3, C5–C7, C9–CB, CD–CF) or SOF55 (F7) segment.
+fn jpeg(b: &[u8]) -> Result<Declared, String> {
+    if !b.starts_with(&[0xFF, 0xD8]) {
+        return Err("no JPEG start-of-image marker (FFD8)".into());
+    }
+    let mut p = 2;
+    loop {
+        // markers may be preceded by fill bytes (FF)
+        while b.get(p) == Some(&0xFF) && b.get(p + 1) == Some(&0xFF) {
+            p += 1;
+        }
+        let (Some(&0xFF), Some(&m)) = (b.get(p), b.get(p + 1)) else {
+            return Err(format!("no JPEG frame header (SOF) before byte {p}"));
+        };
+        p += 2;
+        if m == 0x01 || (0xD0..=0xD8).contains(&m) {
+            continue; // markers without a length
+        }
+        let len = be16(b, p).ok_or("JPEG segment cut short")? as usize;
+        if len < 2 || p + len > b.len() {
+            return Err(format!(
+                "JPEG segment FF{m:02X} claims {len} bytes, {} follow",
+                b.len().saturating_sub(p)
+            ));
+        }
+        let sof = matches!(m, 0xC0..=0xC3 | 0xC5..=0xC7 | 0xC9..=0xCB | 0xCD..=0xCF | 0xF7);
+        if sof {
+            if len < 8 {
+                return Err("JPEG frame header (SOF) cut short".into());
+            }
+            return Ok(Declared {
+                precision: b[p + 2] as u32,
+                height: be16(b, p + 3).unwrap_or(0),
+                width: be16(b, p + 5).unwrap_or(0),
+                components: b[p + 7] as u32,
+                tiles: 1,
+            });
+        }
+        if m == 0xDA || m == 0xD9 {
+            return Err("JPEG scan before any frame header (SOF)".into());
+        }
+        p += len;
+    }
+}
+
+/// JPEG 2000: the SIZ segment of the codestream (inside the `jp2c` box of a JP2 file).
+fn j2k(b: &[u8]) -> Result<Declared, String> {
+    let cs = if b.starts_with(&[0xFF, 0x4F]) {
+        b
+    } else if b.get(4..8) == Some(b"jP  ") {
+        jp2_codestream(b)?
+    } else {
+        return Err("no JPEG 2000 codestream (SOC marker FF4F) or JP2 signature".into());
+    };
+    if cs.get(2..4) != Some(&[0xFF, 0x51]) {
+        return Err("JPEG 2000: the SIZ marker (FF51) does not follow SOC".into());
+    }
+    let short = || "JPEG 2000 SIZ segment cut short".to_string();
+    let r = |o: usize| be32(cs, 4 + o).ok_or_else(short);
+    // Lsiz(2) Rsiz(2) Xsiz Ysiz XOsiz YOsiz XTsiz YTsiz XTOsiz YTOsiz (4 each) Csiz(2) Ssiz…
+    let (x, y, xo, yo) = (r(4)?, r(8)?, r(12)?, r(16)?);
+    let (xt, yt, xto, yto) = (r(20)?, r(24)?, r(28)?, r(32)?);
+    let c = be16(cs, 4 + 36).ok_or_else(short)?;
+    if x <= xo || y <= yo || xt == 0 || yt == 0 || xto > xo || yto > yo {
+        return Err(format!(
+            "JPEG 2000 SIZ: image {x}×{y} at offset {xo},{yo}, tiles {xt}×{yt} at {xto},{yto} is no valid grid"
+        ));
+    }
+    let tiles = ((x - xto).div_ceil(xt) as u64) * ((y - yto).div_ceil(yt) as u64);
+    let ssiz = *cs.get(4 + 38).ok_or_else(short)?;
+    Ok(Declared {
+        width: x - xo,
+        height: y - yo,
+        components: c,
+        precision: (ssiz & 0x7F) as u32 + 1,
+        tiles,
+    })
+}
+
+/// The contents of the first `jp2c` box of a JP2 file.
+fn jp2_codestream(b: &[u8]) -> Result<&[u8], String> {
+    let mut p = 0usize;
+    while p + 8 <= b.len() {
+        let len = be32(b, p).unwrap_or(0) as u64;
+        let kind = &b[p + 4..p + 8];
+        let (head, len) = match len {
+            0 => (8, (b.len() - p) as u64),
+            1 => {
+                let hi = be32(b, p + 8).ok_or("JP2 box cut short")? as u64;
+                let lo = be32(b, p + 12).ok_or("JP2 box cut short")? as u64;
+                (16, (hi << 32) | lo)
+            }
+            n => (8, n),
+        };
+        if len < head as u64 || len > (b.len() - p) as u64 {
+            return Err(format!(
+                "JP2 box {:?} claims {len} bytes, {} follow",
+                String::from_utf8_lossy(kind),
+                b.len() - p
+            ));
+        }
+        if kind == b"jp2c" {
+            return Ok(&b[p + head..p + len as usize]);
+        }
+        p += len as usize;
+    }
+    Err("JP2 file without a codestream box (jp2c)".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn siz(x: u32, y: u32, xt: u32, yt: u32, prec: u8) -> Vec<u8> {
+        let mut v = vec![0xFF, 0x4F, 0xFF, 0x51, 0, 41, 0, 0];
+        for w in [x, y, 0, 0, xt, yt, 0, 0] {
+            v.extend_from_slice(&w.to_be_bytes());
+        }
+        v.extend_from_slice(&1u16.to_be_bytes());
+        v.extend_from_slice(&[prec - 1, 1, 1]);
+        v
+    }
+
+    #[test]
+    fn j2k_siz_is_read() {
+        let d = declared(Family::Jpeg2000, &siz(512, 256, 512, 256, 16)).unwrap();
+        assert_eq!(
+            (d.width, d.height, d.components, d.precision, d.tiles),
+            (512, 256, 1, 16, 1)
+        );
+        let d = declared(Family::Jpeg2000, &siz(512, 512, 1, 1, 12)).unwrap();
+        assert_eq!(d.tiles, 512 * 512);
+        assert!(declared(Family::Jpeg2000, &siz(512, 512, 0, 1, 12)).is_err());
+        assert!(declared(Family::Jpeg2000, &siz(512, 512, 64, 64, 12)[..30]).is_err());
+        assert!(declared(Family::Jpeg2000, b"not j2k at all").is_err());
+        // inside a JP2 box
+        let cs = siz(64, 32, 64, 32, 8);
+        let mut jp2 = vec![0, 0, 0, 12, b'j', b'P', b' ', b' ', 13, 10, 0x87, 10];
+        jp2.extend_from_slice(&((cs.len() + 8) as u32).to_be_bytes());
+        jp2.extend_from_slice(b"jp2c");
+        jp2.extend_from_slice(&cs);
+        assert_eq!(declared(Family::Jpeg2000, &jp2).unwrap().width, 64);
+    }
+
+    #[test]
+    fn jpeg_sof_is_read() {
+        // SOI, APP0 (4 bytes), SOF3 lossless 16-bit 300×200, 1 component
+        let b = [
+            0xFF, 0xD8, 0xFF, 0xE0, 0, 4, 1, 2, 0xFF, 0xC3, 0, 11, 16, 0, 200, 1, 44, 1, 1, 0x11, 0,
+        ];
+        let d = declared(Family::Jpeg, &b).unwrap();
+        assert_eq!(
+            (d.width, d.height, d.components, d.precision),
+            (300, 200, 1, 16)
+        );
+        assert!(declared(Family::Jpeg, &b[..10]).is_err());
+        assert!(declared(Family::Jpeg, &[0xFF, 0xD8, 0xFF, 0xDA, 0, 2]).is_err());
+        assert!(declared(Family::Jpeg, &[1, 2, 3]).is_err());
+    }
+}
