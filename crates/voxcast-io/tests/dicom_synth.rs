@@ -187,3 +187,101 @@ fn single_slice_file_reads_alone() {
     assert_eq!(f.volume.grid().dims, [4, 3, 1]);
     assert_eq!(f.volume.grid().origin, [5.0, 6.0, 7.0]);
 }
+
+/// JPEG-LS frames of `vals` (frames of `w`×`h` uint16), encoded by CharLS through the
+/// transfer syntax's own writer at `quality` (100: lossless).
+#[cfg(feature = "jpeg-ls")]
+fn jpeg_ls_frames(ts: &str, vals: &[u16], w: usize, h: usize, quality: u8) -> Vec<Vec<u8>> {
+    use dicom_encoding::adapters::EncodeOptions;
+    use dicom_encoding::transfer_syntax::{Codec, TransferSyntaxIndex};
+    let n = vals.len() / (w * h);
+    let native: Vec<u8> = vals.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let d = tmpdir(&format!("dcm-jls-src-{quality}"));
+    let p = d.join("native.dcm");
+    std::fs::write(
+        &p,
+        common::dicom_image(
+            "1.2.840.10008.1.2.1",
+            h as u16,
+            w as u16,
+            n as u32,
+            16,
+            common::Px::Native(native),
+        ),
+    )
+    .unwrap();
+    let obj = dicom_object::open_file(&p).unwrap();
+    let reg = dicom_transfer_syntax_registry::TransferSyntaxRegistry;
+    let Codec::EncapsulatedPixelData(_, Some(writer)) = reg.get(ts).unwrap().codec() else {
+        panic!("no JPEG-LS writer");
+    };
+    (0..n)
+        .map(|k| {
+            let mut out = Vec::new();
+            let mut opts = EncodeOptions::default();
+            opts.quality = Some(quality);
+            writer.encode_frame(&obj, k as u32, opts, &mut out).unwrap();
+            out
+        })
+        .collect()
+}
+
+#[cfg(feature = "jpeg-ls")]
+#[test]
+fn jpeg_ls_lossless_and_near_lossless_multiframe() {
+    // an odd width (row strides), 3 frames, values over the full 16 bits
+    let (w, h, n) = (37usize, 23usize, 3usize);
+    let vals: Vec<u16> = (0..w * h * n)
+        .map(|i| ((i * 2654435761) >> 7) as u16 ^ ((i % w) as u16 * 300))
+        .collect();
+    for (ts, quality, tolerance) in [
+        ("1.2.840.10008.1.2.4.80", 100, 0),
+        // quality 99 of 16 stored bits: NEAR = 4096 × 1 / 100 = 40
+        ("1.2.840.10008.1.2.4.81", 99, 40),
+    ] {
+        let frames = jpeg_ls_frames(ts, &vals, w, h, quality);
+        let d = tmpdir(&format!("dcm-jls-{quality}"));
+        let p = d.join("jls.dcm");
+        let b = common::dicom_image(
+            ts,
+            h as u16,
+            w as u16,
+            n as u32,
+            16,
+            common::Px::Fragments(frames),
+        );
+        std::fs::write(&p, &b).unwrap();
+        let f = read(&p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{ts}: {e}"));
+        assert_eq!(f.volume.grid().dims, [w, h, n]);
+        assert_eq!(f.volume.data().voxel_type(), VoxelType::U16);
+        let mut worst = 0f32;
+        for (i, &v) in vals.iter().enumerate() {
+            worst = worst.max((f.volume.data().get_f32(i) - v as f32).abs());
+        }
+        assert!(worst <= tolerance as f32, "{ts}: off by {worst}");
+        if tolerance > 0 {
+            assert!(worst > 0.0, "{ts}: lossy quality gave an exact result");
+        }
+    }
+}
+
+#[cfg(feature = "jpeg-ls")]
+#[test]
+fn jpeg_ls_frame_larger_than_rows_columns_is_refused() {
+    let vals: Vec<u16> = (0..64 * 64).map(|i| i as u16).collect();
+    let frames = jpeg_ls_frames("1.2.840.10008.1.2.4.80", &vals, 64, 64, 100);
+    let d = tmpdir("dcm-jls-lie");
+    let p = d.join("lie.dcm");
+    // the header says 32×32: CharLS would decode (allocate) the 64×64 it finds
+    let b = common::dicom_image(
+        "1.2.840.10008.1.2.4.80",
+        32,
+        32,
+        1,
+        16,
+        common::Px::Fragments(frames),
+    );
+    std::fs::write(&p, &b).unwrap();
+    let e = read(&p, &ReadOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("the codestream says 64×64"), "{e}");
+}

@@ -519,3 +519,84 @@ pub fn data_root() -> Option<PathBuf> {
     let d = cache.join("voxcast").join("data");
     d.is_dir().then_some(d)
 }
+
+/// Pixel data of [`dicom_image`]: native bytes, or encapsulated fragments (one per frame).
+pub enum Px {
+    Native(Vec<u8>),
+    Fragments(Vec<Vec<u8>>),
+}
+
+/// A DICOM file (transfer syntax `ts`) of `frames` frames of `cols`×`rows` unsigned samples
+/// of `bits` bits (BitsStored = BitsAllocated), with the pixel data `px` as given: the sizes
+/// need not agree, so that hostile files can be written too.
+pub fn dicom_image(ts: &str, rows: u16, cols: u16, frames: u32, bits: u16, px: Px) -> Vec<u8> {
+    use dicom_core::value::{PixelFragmentSequence, Value};
+    use dicom_core::{DataElement, PrimitiveValue, VR};
+    use dicom_dictionary_std::tags;
+    let mut o = dicom_object::InMemDicomObject::new_empty();
+    let us = |o: &mut dicom_object::InMemDicomObject, t, v: u16| {
+        o.put(DataElement::new(t, VR::US, PrimitiveValue::from(v)));
+    };
+    o.put(DataElement::new(
+        tags::SOP_CLASS_UID,
+        VR::UI,
+        PrimitiveValue::from("1.2.840.10008.5.1.4.1.1.7"),
+    ));
+    o.put(DataElement::new(
+        tags::SOP_INSTANCE_UID,
+        VR::UI,
+        PrimitiveValue::from("1.2.3.4.5"),
+    ));
+    o.put(DataElement::new(
+        tags::SERIES_INSTANCE_UID,
+        VR::UI,
+        PrimitiveValue::from("1.2.3.4"),
+    ));
+    o.put(DataElement::new(
+        tags::PHOTOMETRIC_INTERPRETATION,
+        VR::CS,
+        PrimitiveValue::from("MONOCHROME2"),
+    ));
+    if frames != 1 {
+        o.put(DataElement::new(
+            tags::NUMBER_OF_FRAMES,
+            VR::IS,
+            PrimitiveValue::from(frames.to_string()),
+        ));
+    }
+    us(&mut o, tags::SAMPLES_PER_PIXEL, 1);
+    us(&mut o, tags::ROWS, rows);
+    us(&mut o, tags::COLUMNS, cols);
+    us(&mut o, tags::BITS_ALLOCATED, bits);
+    us(&mut o, tags::BITS_STORED, bits);
+    us(&mut o, tags::HIGH_BIT, bits - 1);
+    us(&mut o, tags::PIXEL_REPRESENTATION, 0);
+    match px {
+        Px::Native(b) => o.put(DataElement::new(
+            tags::PIXEL_DATA,
+            VR::OB,
+            PrimitiveValue::from(b),
+        )),
+        Px::Fragments(f) => o.put(DataElement::new(
+            tags::PIXEL_DATA,
+            VR::OB,
+            Value::from(PixelFragmentSequence::new(vec![], f)),
+        )),
+    };
+    let meta = dicom_object::meta::FileMetaTableBuilder::new()
+        .transfer_syntax(ts)
+        .media_storage_sop_class_uid("1.2.840.10008.5.1.4.1.1.7")
+        .media_storage_sop_instance_uid("1.2.3.4.5");
+    let f = o.with_meta(meta).unwrap();
+    let mut out = Vec::new();
+    f.write_all(&mut out).unwrap();
+    out
+}
+
+/// The peak resident memory of this process so far, in bytes (Linux; `None` elsewhere).
+pub fn peak_rss() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let l = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = l.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
