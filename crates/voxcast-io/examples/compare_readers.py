@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
 """Loading speed: voxcast-io against nibabel / SimpleITK / pynrrd on the same files, A B A B.
 
-    compare_readers.py READ_BENCH_BINARY [--rounds N] [--data DIR] [--tmp DIR]
+    compare_readers.py READ_BENCH_BINARY [--rounds N] [--data DIR] [--tmp DIR] [--only WORD]
 
 Files: ct-chest (NIfTI gzip), the ct-chest DICOM series (JPEG 2000), and a generated
 512x512x300 int16 NRRD, raw and gzip (written by pynrrd). Each round times one read with every
 reader in turn (voxcast: one read inside `read_bench PATH 1`, process start excluded, including
 its value-range pass over every voxel; the others only read into an array); the
 first round is a warm-up (page cache). Prints the median per reader and file, in ms.
+--only WORD keeps the files whose name contains WORD (e.g. --only DICOM); --also NAME=BINARY
+times another read_bench build in the same rounds (e.g. an older commit's).
 Needs numpy, nibabel, SimpleITK, pynrrd (and pylibjpeg + pylibjpeg-openjpeg unused here).
 """
 import argparse, os, statistics, subprocess, sys, time
@@ -25,6 +27,8 @@ def main():
     ap.add_argument("binary"); ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--data", default=os.environ.get("VOXCAST_DATA", os.path.expanduser("~/.cache/voxcast/data")))
     ap.add_argument("--tmp", default="/tmp/voxcast-bench")
+    ap.add_argument("--only", default="", help="only the files whose name contains this")
+    ap.add_argument("--also", action="append", default=[], help="NAME=BINARY: another read_bench")
     a = ap.parse_args()
     import nibabel as nib, SimpleITK as sitk, nrrd
     os.makedirs(a.tmp, exist_ok=True)
@@ -52,10 +56,12 @@ def main():
                                                "pynrrd": lambda: nrrd.read(gz)[0]}),
     ]
     sitk.ProcessObject.SetGlobalDefaultNumberOfThreads(os.cpu_count())
-    for name, path, others in cases:
-        times = {"voxcast": []} | {k: [] for k in others}
+    for name, path, others in [c for c in cases if a.only in c[0]]:
+        also = dict(x.split("=", 1) for x in a.also)
+        times = {"voxcast": []} | {k: [] for k in also} | {k: [] for k in others}
         for r in range(a.rounds + 1):
-            t = {"voxcast": vox(a.binary, path)} | {k: timed(f) for k, f in others.items()}
+            t = {"voxcast": vox(a.binary, path)} | {k: vox(b, path) for k, b in also.items()}
+            t |= {k: timed(f) for k, f in others.items()}
             if r > 0:
                 for k, v in t.items(): times[k].append(v)
         med = {k: statistics.median(v) for k, v in times.items()}

@@ -344,6 +344,8 @@ fn write_fuzz_seeds() {
         "dicom-small/CT_small.dcm",
         "dicom-small/MR_small_RLE.dcm",
         "dicom-small/MR_small_jp2klossless.dcm",
+        "dicom-small/emri_small_jpeg_ls_lossless.dcm",
+        "dicom-small/emri_small_jpeg_2k_lossless.dcm",
         "cryo-em/EMD-3197.map",
         "mr-nrrd/breast1_image.nrrd",
     ] {
