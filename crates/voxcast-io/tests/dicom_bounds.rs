@@ -31,7 +31,6 @@ fn refused(tag: &str, bytes: &[u8]) -> String {
         assert!(rss < 400 << 20, "{tag}: peak RSS {} MB", rss >> 20);
     }
     assert!(e.contains("hostile.dcm"), "{tag}: {e}");
-    eprintln!("{tag}: {e} ({took:?})");
     e
 }
 
@@ -163,4 +162,26 @@ fn the_crafted_regression_input_is_refused() {
     let b = std::fs::read(p).unwrap();
     let e = refused("bound-regression", &b);
     assert!(e.contains("1024:1"), "{e}");
+}
+
+#[test]
+fn fuzzed_files_that_put_dicom_rs_out_of_step_with_the_walk() {
+    // found by the dicom fuzz target (1.4 GB and 1 GB peaks): an SL element of 6 bytes, which
+    // dicom-rs reads as one value and so misreads what follows; and an OW element of undefined
+    // length that is not PixelData, which dicom-rs parses as a sequence of elements (its
+    // fragments being JPEG 2000 codestreams)
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
+    for (name, want) in [
+        (
+            "dicom-sl-length-6-1.4gb.dcm",
+            "(0018,9005): VR SL with a length of 6 bytes, not a multiple of 4",
+        ),
+        (
+            "dicom-undefined-length-ow-as-sequence-1gb.dcm",
+            "(4FFF,51FF) claims 1073741824 bytes",
+        ),
+    ] {
+        let e = refused(name, &std::fs::read(dir.join(name)).unwrap());
+        assert!(e.contains(want), "{name}: {e}");
+    }
 }

@@ -19,6 +19,36 @@ const SHORT: [&[u8; 2]; 21] = [
     b"SH", b"SL", b"SS", b"ST", b"TM", b"UI", b"UL", b"US",
 ];
 const UNDEFINED: u32 = 0xFFFF_FFFF;
+
+/// Bytes per value of the binary VRs. dicom-rs reads `length / size` values and steps over
+/// `length` in its count but not in the file, so a length that is no multiple (a corrupted
+/// VR or length) puts its reading out of step with the file, and what it then takes for the
+/// next element's length can be anything (a fuzzed SL of 6 bytes made it allocate 1.4 GB).
+fn unit(vr: &[u8; 2]) -> u32 {
+    match vr {
+        b"SS" | b"US" | b"OW" => 2,
+        b"AT" | b"FL" | b"OF" | b"SL" | b"UL" | b"OL" => 4,
+        b"FD" | b"OD" | b"SV" | b"UV" | b"OV" => 8,
+        _ => 1,
+    }
+}
+
+/// The VR dicom-rs gives element `tag` in implicit VR: the standard dictionary's (relaxed: US
+/// for US-or-SS, OW for OB-or-OW), OW for pixel and overlay data, UN for unknown tags.
+fn implicit_vr(tag: (u16, u16)) -> [u8; 2] {
+    use dicom_core::dictionary::{DataDictionary, DataDictionaryEntry};
+    if tag == PIXEL_DATA || (tag.0 >> 8 == 0x60 && tag.1 == 0x3000) {
+        return *b"OW";
+    }
+    dicom_dictionary_std::StandardDataDictionary
+        .by_tag(dicom_core::Tag(tag.0, tag.1))
+        .map(|e| {
+            let s = e.vr().relaxed().to_string();
+            let b = s.as_bytes();
+            [b[0], b[1]]
+        })
+        .unwrap_or(*b"UN")
+}
 const PIXEL_DATA: (u16, u16) = (0x7FE0, 0x0010);
 
 /// The pixel data a file really holds (its last PixelData element: icon images in sequences
@@ -183,10 +213,14 @@ fn walk(b: &[u8], mut p: usize, explicit: bool, big: bool, path: &Path) -> Resul
         } else {
             (None, r32(p + 4), 8)
         };
+        // the VR dicom-rs will read it with
+        let read_vr = vr.unwrap_or_else(|| implicit_vr(tag));
         p += hdr;
         if len == UNDEFINED {
-            let is_seq = vr.map_or(tag != PIXEL_DATA, |v| &v == b"SQ");
-            if vr.is_some_and(|v| &v == b"UN") {
+            // as dicom-rs: undefined length is encapsulated pixel data for PixelData, and a
+            // sequence for any other element, whatever its VR
+            let is_seq = tag != PIXEL_DATA;
+            if is_seq && vr.is_some_and(|v| &v == b"UN") {
                 // an implicit-VR sequence inside explicit data: stop walking (the pixel data,
                 // if any follow, are not known)
                 return Ok(None);
@@ -203,8 +237,20 @@ fn walk(b: &[u8], mut p: usize, explicit: bool, big: bool, path: &Path) -> Resul
             }
             continue;
         }
-        if vr.is_some_and(|v| &v == b"SQ") {
+        if &read_vr == b"SQ" {
             continue; // a defined-length sequence: walk into its items
+        }
+        if len % unit(&read_vr) != 0 {
+            return Err(Error::file(
+                path,
+                format!(
+                    "DICOM element ({:04X},{:04X}): VR {} with a length of {len} bytes, not a multiple of {} (corrupt or hostile file)",
+                    tag.0,
+                    tag.1,
+                    String::from_utf8_lossy(&read_vr),
+                    unit(&read_vr)
+                ),
+            ));
         }
         if vr.is_some_and(|v| !LONG.contains(&&v) && !SHORT.contains(&&v))
             && len as usize > b.len() - p
