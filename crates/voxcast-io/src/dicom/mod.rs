@@ -623,7 +623,12 @@ fn check_sizes(hs: &[Header], frame_bytes: usize, path: &Path) -> Result<()> {
 /// places, as little-endian bytes.
 fn decode_file(h: &Header, mut frames: Vec<(usize, &mut [u8])>, frame_bytes: usize) -> Result<()> {
     let e = |m: String| Error::file(&h.path, m);
-    let obj = dicom_object::open_file(&h.path).map_err(|x| e(format!("DICOM: {x}")))?;
+    // dicom-rs on hostile bytes: a panic is a corrupt file (as in `header`)
+    let obj = match std::panic::catch_unwind(|| dicom_object::open_file(&h.path)) {
+        Ok(Ok(o)) => o,
+        Ok(Err(x)) => return Err(e(format!("DICOM: {x}"))),
+        Err(_) => return Err(e("DICOM: corrupt file (the parser failed)".into())),
+    };
     let uid = obj
         .meta()
         .transfer_syntax()
