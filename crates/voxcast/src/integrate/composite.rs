@@ -5,6 +5,7 @@ use std::ops::ControlFlow;
 
 use glam::{Vec3A, Vec4};
 
+use super::runs::Carry;
 use super::{uniform, Integrator, Lattice, RayInput, Scratch};
 use crate::interval::{Interval, IntervalIterator};
 use crate::sample::Field;
@@ -87,10 +88,9 @@ impl Integrator<'_> {
                 let mut colour = Vec4::ZERO;
                 let mut transmittance = 1.0f32;
                 let mut draws = 0u64;
-                let plain = self.classification == Classification::Post
-                    && shader.is_none()
-                    && self.gradient_opacity.is_none()
-                    && self.roulette.is_none();
+                // Post-classified without roulette: the eight-at-a-time loops of `runs`.
+                let fast = self.classification == Classification::Post && self.roulette.is_none();
+                let plain = fast && shader.is_none() && self.gradient_opacity.is_none();
                 let floor = 1.0 - self.termination;
                 let step = lattice.step;
                 // Full segments sit at base + k·Δp: one multiply-add per sample, exact in k.
@@ -100,21 +100,25 @@ impl Integrator<'_> {
                     let range = lattice.segments(iv);
                     let full_end = range.end.min(lattice.full);
                     let mut kf = range.start as f32;
-                    if plain {
-                        // The common case, post-classified and unshaded: nothing but
-                        // reconstruct, look up, composite.
-                        for k in range.start..full_end {
-                            let c = self.lut.lookup(field.value(base + delta * kf));
-                            kf += 1.0;
-                            colour += c * transmittance;
-                            transmittance *= 1.0 - c.w;
-                            if transmittance <= floor {
-                                *samples += (k - range.start + 1) as u64;
-                                return ControlFlow::Break(());
-                            }
+                    if fast {
+                        let mut carry = Carry {
+                            colour,
+                            transmittance,
+                        };
+                        let (ks, ke) = (range.start, full_end);
+                        let end = if plain {
+                            self.plain_run(field, base, delta, ks, ke, &mut carry, floor)
+                        } else {
+                            let s = shader.as_ref();
+                            self.lit_run(field, s, base, delta, ks, ke, &mut carry, floor)
+                        };
+                        (colour, transmittance) = (carry.colour, carry.transmittance);
+                        if let Some(k) = end {
+                            *samples += (k - range.start + 1) as u64;
+                            return ControlFlow::Break(());
                         }
                     }
-                    let start = if plain { full_end } else { range.start };
+                    let start = if fast { full_end } else { range.start };
                     for k in start..full_end {
                         let p = base + delta * kf;
                         let c = self.segment(

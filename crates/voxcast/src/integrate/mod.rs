@@ -7,6 +7,7 @@
 mod composite;
 mod isosurface;
 mod projection;
+mod runs;
 
 use glam::{Vec3A, Vec4};
 

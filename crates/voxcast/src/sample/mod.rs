@@ -7,6 +7,7 @@
 mod cubic;
 mod nearest;
 mod prefilter;
+mod simd;
 mod trilinear;
 
 use glam::{Vec3A, Vec4};
@@ -75,6 +76,19 @@ pub trait Field: Sync {
     /// Pre-classification: `classify` maps a grid value to opacity-weighted colour
     /// (Rα, Gα, Bα, α); the result is this filter's interpolation of those grid colours.
     fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3A, classify: &C) -> Vec4;
+
+    /// The values at the lattice positions `base + delta·(k + i)`, of which the first `n`
+    /// (1 ≤ n ≤ 8) are wanted; the others may hold anything. Each wanted value is bit for
+    /// bit `value(base + delta·(k + i))`: a filter may compute all eight at once (trilinear
+    /// does, with AVX2), and positions past the ray are clamped onto the grid like any other.
+    #[inline]
+    fn values8(&self, base: Vec3A, delta: Vec3A, k: f32, n: usize) -> [f32; 8] {
+        let mut out = [0.0; 8];
+        for (i, v) in out.iter_mut().enumerate().take(n) {
+            *v = self.value(base + delta * (k + i as f32));
+        }
+        out
+    }
 
     /// The gradient ∇f at `p` by central differences of the reconstruction one voxel either
     /// side (eq. 10 up to its sign), per world unit: component a is divided by 2·spacing[a].

@@ -233,3 +233,167 @@ fn trilinear_gradient_matches_six_shifted_reconstructions() {
         );
     }
 }
+
+/// Rays that graze the faces, edges and corners of the grid and run off it: the eight-at-
+/// once path must read only inside the voxels and give bit for bit the scalar values.
+fn grazing_rays(dims: [usize; 3]) -> Vec<(Vec3A, Vec3A)> {
+    let top = Vec3A::new(
+        (dims[0] - 1) as f32,
+        (dims[1] - 1) as f32,
+        (dims[2] - 1) as f32,
+    );
+    let mut rays = Vec::new();
+    // From every corner, edge midpoint and face centre, along many directions (some along
+    // the axes, some leaving the grid at once), with tiny and large steps.
+    for cx in [0.0, 0.5, 1.0] {
+        for cy in [0.0, 0.5, 1.0] {
+            for cz in [0.0, 0.5, 1.0] {
+                let start = Vec3A::new(cx, cy, cz) * top;
+                for d in [
+                    Vec3A::X,
+                    -Vec3A::Y,
+                    Vec3A::Z,
+                    Vec3A::new(0.7, -0.3, 0.2),
+                    Vec3A::new(-1.0, -1.0, -1.0),
+                    Vec3A::new(1.0, 1.0, 1.0),
+                    Vec3A::new(1e-7, 0.0, -1e-7),
+                ] {
+                    for step in [0.37, 1.0, 3.5] {
+                        rays.push((start, d * step));
+                    }
+                }
+            }
+        }
+    }
+    rays.push((Vec3A::splat(f32::NAN), Vec3A::X));
+    rays.push((Vec3A::splat(-1e30), Vec3A::splat(1e29)));
+    rays.push((top + 0.999, Vec3A::splat(1e-3)));
+    rays
+}
+
+fn values8_match_scalar<T: crate::volume::Voxel>(data: &[T], dims: [usize; 3]) {
+    let fast = Trilinear::new(data, dims);
+    let slow = Trilinear::new(data, dims).scalar();
+    for (base, delta) in grazing_rays(dims) {
+        for k in [0.0, 1.0, 5.0, 100.0] {
+            let got = fast.values8(base, delta, k, 8);
+            let want = slow.values8(base, delta, k, 8);
+            for i in 0..8 {
+                let scalar = slow.value(base + delta * (k + i as f32));
+                let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan();
+                assert!(same(want[i], scalar));
+                assert!(
+                    same(got[i], want[i]),
+                    "{:?} {dims:?}: ray {base} + {delta}·{k}, lane {i}: {} vs {}",
+                    T::TYPE,
+                    got[i],
+                    want[i]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn eight_trilinear_values_at_once_equal_the_scalar_ones_at_the_edges() {
+    // Grids as small as the renderer accepts, odd sizes, and a byte volume whose last voxel
+    // ends the allocation (the 8-bit gather must not read past it).
+    for dims in [[2, 2, 2], [3, 5, 7], [9, 2, 4], [17, 16, 3]] {
+        let n: usize = dims.iter().product();
+        let f: Vec<f32> = noise(dims);
+        values8_match_scalar(&f, dims);
+        let u16s: Vec<u16> = f.iter().map(|&x| (x * 65535.0) as u16).collect();
+        values8_match_scalar(&u16s, dims);
+        let i16s: Vec<i16> = f.iter().map(|&x| (x * 65535.0 - 32768.0) as i16).collect();
+        values8_match_scalar(&i16s, dims);
+        let u8s: Vec<u8> = f.iter().map(|&x| (x * 255.0) as u8).collect();
+        values8_match_scalar(&u8s, dims);
+        let i8s: Vec<i8> = f.iter().map(|&x| (x * 255.0 - 128.0) as i8).collect();
+        values8_match_scalar(&i8s, dims);
+        // A boxed slice of exactly n voxels, so reading one byte past it would leave the
+        // allocation (caught under Miri or a sanitizer, and by valgrind).
+        let exact: Box<[u8]> = u8s.clone().into_boxed_slice();
+        assert_eq!(exact.len(), n);
+        values8_match_scalar(&exact, dims);
+    }
+    let mut nan = noise([4, 4, 4]);
+    nan[21] = f32::NAN;
+    values8_match_scalar(&nan, [4, 4, 4]);
+}
+
+/// The old scalar gradient of an interior cell: 48 reads, eq. 10 at the corners, blended.
+fn reference_gradient<T: crate::volume::Voxel>(
+    data: &[T],
+    dims: [usize; 3],
+    p: Vec3A,
+    inv: Vec3A,
+) -> Option<Vec3A> {
+    let ([i, j, k], f) = cells(p, cell_limit(dims));
+    let interior = |c: u32, n: usize| c >= 1 && (c as usize) + 2 < n;
+    if !(interior(i, dims[0]) && interior(j, dims[1]) && interior(k, dims[2])) {
+        return None;
+    }
+    let (sy, sz) = (dims[0] as isize, (dims[0] * dims[1]) as isize);
+    let base = i as isize + sy * j as isize + sz * k as isize;
+    let v = |o: isize| data[(base + o) as usize].to_f32();
+    let corners = [0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1];
+    let diff = |axis: isize| corners.map(|c| v(c + axis) - v(c - axis));
+    let b = |c: [f32; 8]| {
+        let lo = Vec4::new(c[0], c[1], c[2], c[3]);
+        let hi = Vec4::new(c[4], c[5], c[6], c[7]);
+        let m = lo + (hi - lo) * f.z;
+        let (a, b) = (glam::Vec2::new(m.x, m.y), glam::Vec2::new(m.z, m.w));
+        let n = a + (b - a) * f.y;
+        n.x + (n.y - n.x) * f.x
+    };
+    Some(Vec3A::new(b(diff(1)), b(diff(sy)), b(diff(sz))) * inv)
+}
+
+fn gradient_matches_reference<T: crate::volume::Voxel>(data: &[T], dims: [usize; 3]) {
+    let f = Trilinear::new(data, dims);
+    let inv = Vec3A::new(0.5, 0.25, 1.0);
+    let top = [
+        (dims[0] - 1) as f32,
+        (dims[1] - 1) as f32,
+        (dims[2] - 1) as f32,
+    ];
+    // Random positions, plus the first and last interior cells' corners exactly.
+    let mut ps = positions(0.0, top, 2000);
+    for x in [1.0, top[0] - 2.0, top[0] - 1.0] {
+        for y in [1.0, top[1] - 2.0, 1.5] {
+            for z in [1.0, top[2] - 2.0, 2.999] {
+                ps.push(Vec3A::new(x, y, z));
+            }
+        }
+    }
+    let mut checked = 0;
+    for p in ps {
+        if let Some(want) = reference_gradient(data, dims, p, inv) {
+            let got = f.gradient(p, inv);
+            assert_eq!(
+                [got.x.to_bits(), got.y.to_bits(), got.z.to_bits()],
+                [want.x.to_bits(), want.y.to_bits(), want.z.to_bits()],
+                "{:?} at {p}: {got} vs {want}",
+                T::TYPE
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 20, "{checked} interior positions");
+}
+
+#[test]
+fn the_row_loaded_gradient_equals_the_scalar_one_bit_for_bit() {
+    for dims in [[4, 4, 4], [9, 8, 7], [5, 12, 6]] {
+        let f = noise(dims);
+        gradient_matches_reference(&f, dims);
+        let i16s: Vec<i16> = f.iter().map(|&x| (x * 65535.0 - 32768.0) as i16).collect();
+        gradient_matches_reference(&i16s, dims);
+        let u16s: Vec<u16> = f.iter().map(|&x| (x * 65535.0) as u16).collect();
+        gradient_matches_reference(&u16s, dims);
+        let u8s: Vec<u8> = f.iter().map(|&x| (x * 255.0) as u8).collect();
+        gradient_matches_reference(&u8s.into_boxed_slice(), dims);
+        let f64s: Vec<f64> = f.iter().map(|&x| x as f64 * 3.0).collect();
+        gradient_matches_reference(&f64s, dims);
+    }
+}

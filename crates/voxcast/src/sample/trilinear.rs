@@ -12,6 +12,8 @@ pub struct Trilinear<'a, T: Voxel> {
     stride_y: usize,
     stride_z: usize,
     limit: Vec3A,
+    /// Eight samples at a time through AVX2 (decided once, at construction).
+    simd: bool,
 }
 
 impl<'a, T: Voxel> Trilinear<'a, T> {
@@ -32,7 +34,15 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
             stride_y: dims[0],
             stride_z: dims[0] * dims[1],
             limit: cell_limit(dims),
+            simd: super::simd::supported::<T>(data.len()),
         }
+    }
+
+    /// The same field with the vector path off: what a CPU without AVX2 computes (for tests
+    /// that compare the two).
+    pub fn scalar(mut self) -> Self {
+        self.simd = false;
+        self
     }
 
     /// Base index of the cell and the fractions within it.
@@ -76,6 +86,12 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
 fn blend(c: [f32; 8], f: Vec3A) -> f32 {
     let lo = Vec4::new(c[0], c[1], c[2], c[3]);
     let hi = Vec4::new(c[4], c[5], c[6], c[7]);
+    blend_halves(lo, hi, f)
+}
+
+/// [`blend`] with the corners given as the k plane (`lo`) and the k + 1 plane (`hi`).
+#[inline(always)]
+fn blend_halves(lo: Vec4, hi: Vec4, f: Vec3A) -> f32 {
     let m = lo + (hi - lo) * f.z;
     let (a, b) = (m.xy(), m.zw());
     let n = a + (b - a) * f.y;
@@ -105,16 +121,52 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
             let g = |a: Vec3A| self.value(p + a) - self.value(p - a);
             return Vec3A::new(g(Vec3A::X), g(Vec3A::Y), g(Vec3A::Z)) * inv_two_spacing;
         }
-        let (sy, sz) = (self.stride_y as isize, self.stride_z as isize);
-        let base = (i as usize + self.stride_y * j as usize + self.stride_z * k as usize) as isize;
-        let d = self.data;
-        // SAFETY: the cell is interior (1 ≤ i ≤ n − 3 per axis), so every offset below, at most
-        // one voxel outside the cell's corners, stays inside the grid.
-        let v = |o: isize| unsafe { d.get_unchecked((base + o) as usize).to_f32() };
-        let corners = [0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1];
-        let diff = |axis: isize| corners.map(|c| v(c + axis) - v(c - axis));
-        let (gx, gy, gz) = (diff(1), diff(sy), diff(sz));
-        Vec3A::new(blend(gx, f), blend(gy, f), blend(gz, f)) * inv_two_spacing
+        #[cfg(target_arch = "x86_64")]
+        {
+            let base = i as usize + self.stride_y * j as usize + self.stride_z * k as usize;
+            // SAFETY: the cell is interior on every axis (checked above) and the strides are
+            // this grid's, whose length `new` checked against dims.
+            let [x, y, z] = unsafe {
+                super::simd::corner_differences(self.data, base, self.stride_y, self.stride_z)
+            };
+            let g = |(lo, hi)| blend_halves(lo, hi, f);
+            Vec3A::new(g(x), g(y), g(z)) * inv_two_spacing
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let (sy, sz) = (self.stride_y as isize, self.stride_z as isize);
+            let base =
+                (i as usize + self.stride_y * j as usize + self.stride_z * k as usize) as isize;
+            let d = self.data;
+            // SAFETY: the cell is interior (1 ≤ i ≤ n − 3 per axis), so every offset below, at most
+            // one voxel outside the cell's corners, stays inside the grid.
+            let v = |o: isize| unsafe { d.get_unchecked((base + o) as usize).to_f32() };
+            let corners = [0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1];
+            let diff = |axis: isize| corners.map(|c| v(c + axis) - v(c - axis));
+            let (gx, gy, gz) = (diff(1), diff(sy), diff(sz));
+            Vec3A::new(blend(gx, f), blend(gy, f), blend(gz, f)) * inv_two_spacing
+        }
+    }
+
+    #[inline]
+    fn values8(&self, base: Vec3A, delta: Vec3A, k: f32, n: usize) -> [f32; 8] {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            let grid = super::simd::Grid {
+                data: self.data,
+                stride_y: self.stride_y,
+                stride_z: self.stride_z,
+                limit: self.limit,
+            };
+            // SAFETY: `simd` is set only where `supported` found AVX2 and this voxel type
+            // and length; the strides and limit are this grid's, checked in `new`.
+            return unsafe { super::simd::trilinear8(&grid, base, delta, k) };
+        }
+        let mut out = [0.0; 8];
+        for (i, v) in out.iter_mut().enumerate().take(n) {
+            *v = self.value(base + delta * (k + i as f32));
+        }
+        out
     }
 
     #[inline]

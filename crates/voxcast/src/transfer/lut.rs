@@ -13,6 +13,10 @@ use crate::volume::ValueRange;
 /// Entries of a table (64 KiB of `Vec4`: it stays in the first-level cache's reach).
 const ENTRIES: usize = 4096;
 
+/// An entry of a [`Lut`] (of any: all have the same length), as [`Lut::indices8`] finds it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LutIndex(u32);
+
 /// A lookup table from data value to opacity-weighted colour (nearest entry).
 #[derive(Clone, Debug)]
 pub struct Lut {
@@ -60,6 +64,46 @@ impl Lut {
             let i = (x + 0.5).to_int_unchecked::<u32>() as usize;
             *self.table.get_unchecked(i)
         }
+    }
+
+    /// The entries `lookup` reads for eight values (SSE2 on x86_64, the same arithmetic).
+    #[inline(always)]
+    pub fn indices8(&self, v: &[f32; 8]) -> [LutIndex; 8] {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::*;
+            // SAFETY: SSE2 is part of x86_64; the loads and the store are unaligned ones on
+            // eight-float arrays. max(x, 0) gives 0 for NaN, as clamp_fast does, so every lane
+            // is finite in [0, last] before the truncation.
+            unsafe {
+                let (lo, scale) = (_mm_set1_ps(self.lo), _mm_set1_ps(self.scale));
+                let (last, half) = (_mm_set1_ps(self.last), _mm_set1_ps(0.5));
+                let one = |p: *const f32| {
+                    let x = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(p), lo), scale);
+                    let x = _mm_min_ps(_mm_max_ps(x, _mm_setzero_ps()), last);
+                    _mm_cvttps_epi32(_mm_add_ps(x, half))
+                };
+                let mut out = [0u32; 8];
+                let o = out.as_mut_ptr() as *mut __m128i;
+                _mm_storeu_si128(o, one(v.as_ptr()));
+                _mm_storeu_si128(o.add(1), one(v.as_ptr().add(4)));
+                out.map(LutIndex)
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            v.map(|x| LutIndex(self.index_of(x) as u32))
+        }
+    }
+
+    /// The entry an index from [`Lut::indices8`] names: `entry(indices8(v)[i])` is
+    /// `lookup(v[i])`.
+    #[inline(always)]
+    pub fn entry(&self, i: LutIndex) -> Vec4 {
+        debug_assert!((i.0 as usize) < self.table.len());
+        // SAFETY: a LutIndex is made only by `indices8`, in [0, ENTRIES − 1], and every
+        // table has ENTRIES entries.
+        unsafe { *self.table.get_unchecked(i.0 as usize) }
     }
 
     /// The entry `lookup(v)` reads (for range queries over the table).

@@ -10,7 +10,7 @@ mod presets;
 
 use serde::{Deserialize, Serialize};
 
-pub use lut::Lut;
+pub use lut::{Lut, LutIndex};
 pub use preintegrated::PreIntegrated;
 pub use presets::{preset, PRESETS};
 

@@ -1,0 +1,114 @@
+//! The post-classified front-to-back loops over a run of full segments, eight samples at a
+//! time: the field reconstructs eight lattice positions in one call ([`Field::values8`],
+//! vectorized for trilinear), the table turns them into colours, and the samples are then
+//! composited one by one, in order, exactly as the general loop does (the same sums in the
+//! same order, so the image is bit-identical and early termination stops at the same
+//! sample). Values computed past a terminating sample are simply dropped.
+
+use glam::{Vec3A, Vec4};
+
+use super::Integrator;
+use crate::sample::Field;
+use crate::shade::RayShader;
+
+/// The colour and transmittance carried along a ray (eq. 4 in transmittance form).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Carry {
+    /// Σ T·αₛcₛ so far (opacity-weighted).
+    pub colour: Vec4,
+    /// T = Π (1 − αₛ) so far.
+    pub transmittance: f32,
+}
+
+impl Integrator<'_> {
+    /// Composites segments `ks..ke` (all full) at `base + delta·k`, unshaded; returns the
+    /// segment at which the transmittance fell to `floor`, if it did.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn plain_run<F: Field>(
+        &self,
+        field: &F,
+        base: Vec3A,
+        delta: Vec3A,
+        ks: u32,
+        ke: u32,
+        carry: &mut Carry,
+        floor: f32,
+    ) -> Option<u32> {
+        // Locals, not the caller's memory: the loop keeps them in registers.
+        let (mut colour, mut transmittance) = (carry.colour, carry.transmittance);
+        let mut k = ks;
+        let end = 'run: loop {
+            if k >= ke {
+                break None;
+            }
+            let n = ((ke - k) as usize).min(8);
+            let index = self.lut.indices8(&field.values8(base, delta, k as f32, n));
+            for (i, &e) in index.iter().enumerate().take(n) {
+                let c = self.lut.entry(e);
+                colour += c * transmittance;
+                transmittance *= 1.0 - c.w;
+                if transmittance <= floor {
+                    break 'run Some(k + i as u32);
+                }
+            }
+            k += n as u32;
+        };
+        *carry = Carry {
+            colour,
+            transmittance,
+        };
+        end
+    }
+
+    /// As [`Integrator::plain_run`], with gradient-opacity modulation and shading (either
+    /// optional) of every visible sample, as `segment` does for a full segment.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn lit_run<F: Field>(
+        &self,
+        field: &F,
+        shader: Option<&RayShader>,
+        base: Vec3A,
+        delta: Vec3A,
+        ks: u32,
+        ke: u32,
+        carry: &mut Carry,
+        floor: f32,
+    ) -> Option<u32> {
+        let (mut colour, mut transmittance) = (carry.colour, carry.transmittance);
+        let mut k = ks;
+        let end = 'run: loop {
+            if k >= ke {
+                break None;
+            }
+            let n = ((ke - k) as usize).min(8);
+            let index = self.lut.indices8(&field.values8(base, delta, k as f32, n));
+            for (i, &e) in index.iter().enumerate().take(n) {
+                let mut c = self.lut.entry(e);
+                // Only visible samples pay for a gradient.
+                if c.w > 0.0 {
+                    let p = base + delta * (k + i as u32) as f32;
+                    let g = field.gradient(p, self.inv_two_spacing);
+                    if let Some(go) = self.gradient_opacity {
+                        c *= go.factor(g.length());
+                    }
+                    if let Some(shader) = shader {
+                        c = shader.shade(c, g, self.min_gradient);
+                    }
+                }
+                colour += c * transmittance;
+                transmittance *= 1.0 - c.w;
+                if transmittance <= floor {
+                    break 'run Some(k + i as u32);
+                }
+            }
+            k += n as u32;
+        };
+        *carry = Carry {
+            colour,
+            transmittance,
+        };
+        end
+    }
+}

@@ -1,0 +1,287 @@
+//! Eight trilinear reconstructions at once (AVX2, chosen at run time): the samples `k … k + 7`
+//! of one ray's lattice in the eight lanes, corners fetched by gathers.
+//!
+//! Every lane repeats the scalar path's operations in its order (position `base + delta·k`,
+//! the clamp and truncation of [`super::cells`], the seven lerps of `blend`), with no fused
+//! multiply-add, so the values are bit-identical to [`super::Field::value`]: the SIMD path
+//! changes no pixel, and images stay the same on machines without AVX2.
+
+use glam::Vec3A;
+
+use crate::volume::{Voxel, VoxelType};
+
+/// Can [`trilinear8`] serve this voxel type over `len` voxels? It needs AVX2, a type it
+/// knows how to gather and convert exactly, and indices that fit the gathers' 32 bits.
+pub(crate) fn supported<T: Voxel>(len: usize) -> bool {
+    let typed = matches!(
+        T::TYPE,
+        VoxelType::F32 | VoxelType::U16 | VoxelType::I16 | VoxelType::U8 | VoxelType::I8
+    );
+    // Below 2^31 − 2^16 so that index + sy + sz + 1 (and the u8 path's len − 4) never
+    // overflows an i32 lane.
+    typed && len >= 8 && len < (1 << 31) - (1 << 16) && detected() && enabled()
+}
+
+/// AVX2 present on this CPU (cached by the standard library after the first query).
+fn detected() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// `VOXCAST_SIMD=off` turns the vector path off (to time it against the scalar one in one
+/// binary); read once per process.
+fn enabled() -> bool {
+    use std::sync::OnceLock;
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("VOXCAST_SIMD").is_none_or(|v| v != "off"))
+}
+
+/// The grid a [`trilinear8`] call reads: voxels, strides, and the clamp limit of `cells`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Grid<'a, T> {
+    /// The voxels, x fastest.
+    pub data: &'a [T],
+    /// Voxels per row (x extent).
+    pub stride_y: usize,
+    /// Voxels per slice.
+    pub stride_z: usize,
+    /// `cell_limit(dims)`: the largest position per axis whose cell index is n − 2.
+    pub limit: Vec3A,
+}
+
+/// Trilinear values at `base + delta·(k + i)` for i = 0..8.
+///
+/// # Safety
+/// The CPU must have AVX2 and `supported::<T>(grid.data.len())` must hold; `grid.stride_y`
+/// and `grid.stride_z` must be the x and x·y extents of a grid of at least 2 points per axis
+/// whose voxel count is `grid.data.len()`, and `limit` that grid's `cell_limit`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(crate) unsafe fn trilinear8<T: Voxel>(
+    grid: &Grid<'_, T>,
+    base: Vec3A,
+    delta: Vec3A,
+    k: f32,
+) -> [f32; 8] {
+    use std::arch::x86_64::*;
+    let lanes = _mm256_add_ps(
+        _mm256_set1_ps(k),
+        _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
+    );
+    let zero = _mm256_setzero_ps();
+    // One axis: position, clamp onto [0, limit] (max first, so NaN lands on 0), truncate.
+    let axis = |b: f32, d: f32, limit: f32| {
+        let p = _mm256_add_ps(_mm256_set1_ps(b), _mm256_mul_ps(_mm256_set1_ps(d), lanes));
+        let q = _mm256_min_ps(_mm256_max_ps(p, zero), _mm256_set1_ps(limit));
+        let i = _mm256_cvttps_epi32(q);
+        (i, _mm256_sub_ps(q, _mm256_cvtepi32_ps(i)))
+    };
+    let (ix, fx) = axis(base.x, delta.x, grid.limit.x);
+    let (iy, fy) = axis(base.y, delta.y, grid.limit.y);
+    let (iz, fz) = axis(base.z, delta.z, grid.limit.z);
+    let (sy, sz) = (grid.stride_y as i32, grid.stride_z as i32);
+    let index = _mm256_add_epi32(
+        ix,
+        _mm256_add_epi32(
+            _mm256_mullo_epi32(iy, _mm256_set1_epi32(sy)),
+            _mm256_mullo_epi32(iz, _mm256_set1_epi32(sz)),
+        ),
+    );
+    let at = |o: i32| _mm256_add_epi32(index, _mm256_set1_epi32(o));
+    // The cell's eight corners, x fastest: c[0..4] on the k plane, c[4..8] on k + 1.
+    let ptr = grid.data.as_ptr();
+    // SAFETY (all gathers): the clamp keeps every lane's cell index at most n − 2 per axis, so
+    // index + 1 + sy + sz is at most the last voxel; the caller guarantees the strides and
+    // length describe the grid. Pair reads (two 16-bit voxels in one dword) start at a
+    // corner with x ≤ nx − 2, so both halves are voxels; the 8-bit path moves any read that
+    // would pass the end back inside and shifts the wanted bytes down.
+    let c: [__m256; 8] = match T::TYPE {
+        VoxelType::F32 => {
+            let p = ptr as *const f32;
+            let g = |o: i32| _mm256_i32gather_ps::<4>(p, at(o));
+            [
+                g(0),
+                g(1),
+                g(sy),
+                g(sy + 1),
+                g(sz),
+                g(sz + 1),
+                g(sz + sy),
+                g(sz + sy + 1),
+            ]
+        }
+        VoxelType::U16 | VoxelType::I16 => {
+            let p = ptr as *const i32;
+            let signed = T::TYPE == VoxelType::I16;
+            // A dword at voxel `o` holds voxels o (low half) and o + 1 (high half).
+            let pair = |o: i32| {
+                let d = _mm256_i32gather_epi32::<2>(p, at(o));
+                let (lo, hi) = if signed {
+                    (
+                        _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d)),
+                        _mm256_srai_epi32::<16>(d),
+                    )
+                } else {
+                    (
+                        _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d)),
+                        _mm256_srli_epi32::<16>(d),
+                    )
+                };
+                (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
+            };
+            let (a, b) = pair(0);
+            let (c2, d) = pair(sy);
+            let (e, f) = pair(sz);
+            let (g, h) = pair(sz + sy);
+            [a, b, c2, d, e, f, g, h]
+        }
+        VoxelType::U8 | VoxelType::I8 => {
+            let p = ptr as *const i32;
+            let signed = T::TYPE == VoxelType::I8;
+            let last = _mm256_set1_epi32(grid.data.len() as i32 - 4);
+            let pair = |o: i32| {
+                let want = at(o);
+                let from = _mm256_min_epi32(want, last);
+                let shift = _mm256_slli_epi32::<3>(_mm256_sub_epi32(want, from));
+                let d = _mm256_srlv_epi32(_mm256_i32gather_epi32::<1>(p, from), shift);
+                let (lo, hi) = if signed {
+                    (
+                        _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d)),
+                        _mm256_srai_epi32::<24>(_mm256_slli_epi32::<16>(d)),
+                    )
+                } else {
+                    let m = _mm256_set1_epi32(0xff);
+                    (
+                        _mm256_and_si256(d, m),
+                        _mm256_and_si256(_mm256_srli_epi32::<8>(d), m),
+                    )
+                };
+                (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
+            };
+            let (a, b) = pair(0);
+            let (c2, d) = pair(sy);
+            let (e, f) = pair(sz);
+            let (g, h) = pair(sz + sy);
+            [a, b, c2, d, e, f, g, h]
+        }
+        // `supported` admits no other type.
+        _ => unreachable!("trilinear8 called for {:?}", T::TYPE),
+    };
+    // `blend`: z first, then y, then x, each as lo + (hi − lo)·f.
+    let lerp =
+        |a: __m256, b: __m256, f: __m256| _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), f));
+    let m0 = lerp(c[0], c[4], fz);
+    let m1 = lerp(c[1], c[5], fz);
+    let m2 = lerp(c[2], c[6], fz);
+    let m3 = lerp(c[3], c[7], fz);
+    let n0 = lerp(m0, m2, fy);
+    let n1 = lerp(m1, m3, fy);
+    let v = lerp(n0, n1, fx);
+    let mut out = [0.0f32; 8];
+    _mm256_storeu_ps(out.as_mut_ptr(), v);
+    out
+}
+
+/// Central differences of an interior cell's eight corners along x, y and z, as (corners
+/// 0–3, corners 4–7) per axis in `blend`'s corner order: lane c of axis a holds
+/// `v(c + e_a) − v(c − e_a)`, the scalar gradient's differences bit for bit, from twelve row
+/// loads (SSE2, part of x86_64) instead of 48 scalar reads.
+///
+/// # Safety
+/// `base` must be the first corner of a cell whose every index is at least 1 and at most
+/// n − 3 on its axis, in a grid of `data.len()` voxels with strides `sy` (x extent) and `sz`
+/// (x·y extent).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) unsafe fn corner_differences<T: Voxel>(
+    data: &[T],
+    base: usize,
+    sy: usize,
+    sz: usize,
+) -> [(glam::Vec4, glam::Vec4); 3] {
+    use std::arch::x86_64::*;
+    // SAFETY (every read): with 1 ≤ i ≤ nx − 3 the four voxels x − 1 … x + 2 of a row lie in
+    // that row, and with 1 ≤ j ≤ ny − 3, 1 ≤ k ≤ nz − 3 the rows y − 1 … y + 2 and
+    // z − 1 … z + 2 exist: every offset below stays inside `data`.
+    let p = data.as_ptr().add(base);
+    // Four voxels from x − 1 (lanes: x − 1, x, x + 1, x + 2) of the row at offset `o`.
+    let row4 = |o: isize| -> __m128 {
+        let q = p.offset(o - 1);
+        match T::TYPE {
+            VoxelType::F32 => _mm_loadu_ps(q as *const f32),
+            VoxelType::I16 => {
+                let w = _mm_loadl_epi64(q as *const __m128i);
+                _mm_cvtepi32_ps(_mm_srai_epi32::<16>(_mm_unpacklo_epi16(w, w)))
+            }
+            VoxelType::U16 => {
+                let w = _mm_loadl_epi64(q as *const __m128i);
+                _mm_cvtepi32_ps(_mm_unpacklo_epi16(w, _mm_setzero_si128()))
+            }
+            _ => _mm_setr_ps(
+                (*q).to_f32(),
+                (*q.add(1)).to_f32(),
+                (*q.add(2)).to_f32(),
+                (*q.add(3)).to_f32(),
+            ),
+        }
+    };
+    // Two voxels from x (lanes 0, 1; lanes 2, 3 unused) of the row at offset `o`.
+    let row2 = |o: isize| -> __m128 {
+        let q = p.offset(o);
+        match T::TYPE {
+            VoxelType::F32 => _mm_castpd_ps(_mm_load_sd(q as *const f64)),
+            _ => _mm_setr_ps((*q).to_f32(), (*q.add(1)).to_f32(), 0.0, 0.0),
+        }
+    };
+    let (sy, sz) = (sy as isize, sz as isize);
+    // Centre rows r[y][z] and the rows beyond the cell in y (ym, y2) and z (zm, z2).
+    let (r00, r10, r01, r11) = (row4(0), row4(sy), row4(sz), row4(sy + sz));
+    let (ym0, ym1, y20, y21) = (row2(-sy), row2(sz - sy), row2(2 * sy), row2(2 * sy + sz));
+    let (zm0, zm1, z20, z21) = (row2(-sz), row2(sy - sz), row2(2 * sz), row2(sy + 2 * sz));
+    // _MM_SHUFFLE(d, c, b, a): lanes (a, b) from the first operand, (c, d) from the second.
+    const X_PLUS: i32 = 0b11_10_11_10; // (2, 3 | 2, 3): voxels x + 1 at x = 0, 1
+    const X_MINUS: i32 = 0b01_00_01_00; // (0, 1 | 0, 1): voxels x − 1
+    const CENTRE: i32 = 0b10_01_10_01; // (1, 2 | 1, 2): voxels x = 0, 1 of two centre rows
+    const CENTRE_PAIR: i32 = 0b01_00_10_01; // (1, 2 | 0, 1): centre row, then an outer pair
+    const PAIR_CENTRE: i32 = 0b10_01_01_00; // (0, 1 | 1, 2): outer pair, then a centre row
+    let sub = |a: __m128, b: __m128| glam::Vec4::from(_mm_sub_ps(a, b));
+    let x = (
+        sub(
+            _mm_shuffle_ps::<X_PLUS>(r00, r10),
+            _mm_shuffle_ps::<X_MINUS>(r00, r10),
+        ),
+        sub(
+            _mm_shuffle_ps::<X_PLUS>(r01, r11),
+            _mm_shuffle_ps::<X_MINUS>(r01, r11),
+        ),
+    );
+    // y: corner (x, 0, z) is r1z[x] − ym_z[x]; corner (x, 1, z) is y2_z[x] − r0z[x].
+    let y = (
+        sub(
+            _mm_shuffle_ps::<CENTRE_PAIR>(r10, y20),
+            _mm_shuffle_ps::<PAIR_CENTRE>(ym0, r00),
+        ),
+        sub(
+            _mm_shuffle_ps::<CENTRE_PAIR>(r11, y21),
+            _mm_shuffle_ps::<PAIR_CENTRE>(ym1, r01),
+        ),
+    );
+    // z: corner (x, y, 0) is r_y1[x] − zm_y[x]; corner (x, y, 1) is z2_y[x] − r_y0[x].
+    let z = (
+        sub(
+            _mm_shuffle_ps::<CENTRE>(r01, r11),
+            _mm_shuffle_ps::<X_MINUS>(zm0, zm1),
+        ),
+        sub(
+            _mm_shuffle_ps::<X_MINUS>(z20, z21),
+            _mm_shuffle_ps::<CENTRE>(r00, r10),
+        ),
+    );
+    [x, y, z]
+}
