@@ -218,10 +218,9 @@ impl Renderer {
 
     /// Bytes held beyond the volume itself (prefilter coefficients, tables).
     pub fn extra_bytes(&self) -> usize {
-        self.skipping
-            .as_ref()
-            .map_or(0, |(c, o)| c.bytes() + o.flags.len())
-            + self.coefficients.as_ref().map_or(0, |c| c.len() * 4)
+        self.skipping.as_ref().map_or(0, |(c, o)| {
+            c.bytes() + o.flags.len() + o.distances.len() + o.masks.len()
+        }) + self.coefficients.as_ref().map_or(0, |c| c.len() * 4)
             + (self.lut.len() + self.display_lut.len()) * 16
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
     }

@@ -4,7 +4,7 @@
 
 use std::ops::ControlFlow;
 
-use super::{Occupancy, BLOCK};
+use super::{Occupancy, BLOCK, SUB};
 use crate::interval::{IndexRay, Interval, IntervalIterator};
 
 /// Occupied stretches of a ray, each widened by `margin` (one step) at both ends so that
@@ -38,7 +38,9 @@ impl Walker {
             t_delta: [f32::INFINITY; 3],
         };
         for a in 0..3 {
-            let c = ((p[a] / b).floor() as i64).clamp(0, blocks[a] as i64 - 1);
+            // Truncation, not floor (a libm call without SSE4.1): they differ only below 0,
+            // which the clamp sends to block 0 either way.
+            let c = ((p[a] / b) as i64).clamp(0, blocks[a] as i64 - 1);
             w.cell[a] = c;
             let d = ray.direction[a];
             if d > 0.0 {
@@ -103,16 +105,62 @@ impl IntervalIterator for SkipIntervals<'_> {
         let mut t = span.t0;
         let mut w = Walker::at(ray, t, blocks);
         let mut run: Option<f32> = None;
+        // A stretch from `t` on is (in)visible: open or close the current run.
+        let mut mark =
+            |visible: bool, t: f32, run: &mut Option<f32>, pending: &mut Option<Interval>| {
+                match (visible, *run) {
+                    (true, None) => *run = Some(t),
+                    (false, Some(start)) => {
+                        *run = None;
+                        return emit(Interval { t0: start, t1: t }, pending);
+                    }
+                    _ => {}
+                }
+                ControlFlow::Continue(())
+            };
         loop {
             let [i, j, k] = w.cell.map(|c| c as usize);
             let occupied = self.occupancy.get(i, j, k);
-            match (occupied, run) {
-                (true, None) => run = Some(t),
-                (false, Some(start)) => {
-                    emit(Interval { t0: start, t1: t }, &mut pending)?;
-                    run = None;
+            let mask = if occupied {
+                self.occupancy.mask(i, j, k)
+            } else {
+                0
+            };
+            if mask == 0xff || !occupied {
+                mark(occupied, t, &mut run, &mut pending)?;
+            } else {
+                // Part of the block is visible: walk its 2×2×2 sub-blocks up to its exit.
+                let exit = w.t_max[0].min(w.t_max[1]).min(w.t_max[2]).min(span.t1);
+                let p = ray.at(t);
+                let sub = SUB as f32;
+                let mut s = [0usize; 3];
+                let mut cross = [f32::INFINITY; 3];
+                for a in 0..3 {
+                    let mid = (2 * w.cell[a] + 1) as f32 * sub;
+                    s[a] = (p[a] >= mid) as usize;
+                    let d = ray.direction[a];
+                    if (s[a] == 0 && d > 0.0) || (s[a] == 1 && d < 0.0) {
+                        cross[a] = t + (mid - p[a]) / d;
+                    }
                 }
-                _ => {}
+                let mut ts = t;
+                loop {
+                    let bit = s[0] + 2 * s[1] + 4 * s[2];
+                    mark(mask >> bit & 1 != 0, ts, &mut run, &mut pending)?;
+                    let a = if cross[0] <= cross[1] && cross[0] <= cross[2] {
+                        0
+                    } else if cross[1] <= cross[2] {
+                        1
+                    } else {
+                        2
+                    };
+                    if !(cross[a] < exit) {
+                        break;
+                    }
+                    ts = cross[a].max(ts);
+                    s[a] ^= 1;
+                    cross[a] = f32::INFINITY;
+                }
             }
             if !occupied {
                 let distance = self.occupancy.distance(i, j, k);

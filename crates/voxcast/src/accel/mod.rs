@@ -11,7 +11,7 @@ mod macrocell;
 mod occupancy;
 
 pub use dda::SkipIntervals;
-pub use macrocell::{Macrocells, BLOCK};
+pub use macrocell::{Macrocells, BLOCK, SUB};
 pub use occupancy::{Occupancy, Visibility};
 
 #[cfg(test)]

@@ -16,6 +16,9 @@ pub struct Occupancy {
     /// Proximity clouds [CS94]: per block, the Chebyshev distance (in blocks, capped at 255)
     /// to the nearest visible block; empty without proximity clouds.
     pub distances: Vec<u8>,
+    /// Per block, bit sx + 2·sy + 4·sz set when that sub-block is visible (see
+    /// [`super::SUB`]); empty: no sub-block level (every sub-block of a visible block counts).
+    pub masks: Vec<u8>,
 }
 
 /// What makes a block worth sampling.
@@ -30,40 +33,57 @@ pub enum Visibility<'a> {
 impl Occupancy {
     /// Marks each block of `cells` visible or empty under `visibility`.
     pub fn build(cells: &Macrocells, visibility: Visibility) -> Occupancy {
-        let flags = match visibility {
-            Visibility::Opacity(lut) => {
-                // prefix[i] = number of entries below i with non-zero opacity: a value range
-                // [lo, hi] is empty iff no entry between their table indices is visible.
-                let entries = lut.entries();
-                let mut prefix = Vec::with_capacity(entries.len() + 1);
-                prefix.push(0u32);
-                for e in entries {
-                    prefix.push(prefix[prefix.len() - 1] + (e.w > 0.0) as u32);
-                }
-                cells
-                    .min
-                    .par_iter()
-                    .zip(cells.max.par_iter())
-                    .map(|(&lo, &hi)| {
-                        if !(lo <= hi) {
-                            return 0; // no finite value at all
-                        }
-                        let (a, b) = (lut.index_of(lo), lut.index_of(hi));
-                        (prefix[b + 1] - prefix[a] > 0) as u8
-                    })
-                    .collect()
-            }
-            Visibility::Iso(iso) => cells
-                .min
-                .par_iter()
-                .zip(cells.max.par_iter())
-                .map(|(&lo, &hi)| (lo <= iso && iso <= hi) as u8)
+        // prefix[i] = number of entries below i with non-zero opacity: a value range [lo, hi]
+        // is empty iff no entry between their table indices is visible.
+        let prefix: Vec<u32> = match visibility {
+            Visibility::Opacity(lut) => std::iter::once(0)
+                .chain(lut.entries().iter().scan(0u32, |n, e| {
+                    *n += (e.w > 0.0) as u32;
+                    Some(*n)
+                }))
                 .collect(),
+            Visibility::Iso(_) => Vec::new(),
         };
+        let visible = |lo: f32, hi: f32| -> bool {
+            match visibility {
+                Visibility::Opacity(lut) => {
+                    if !(lo <= hi) {
+                        return false; // no finite value at all
+                    }
+                    let (a, b) = (lut.index_of(lo), lut.index_of(hi));
+                    prefix[b + 1] - prefix[a] > 0
+                }
+                Visibility::Iso(iso) => lo <= iso && iso <= hi,
+            }
+        };
+        let (flags, masks): (Vec<u8>, Vec<u8>) = (0..cells.len())
+            .into_par_iter()
+            .map(|b| {
+                if !visible(cells.min[b], cells.max[b]) {
+                    return (0, 0);
+                }
+                if cells.sub.is_empty() {
+                    return (1, 0xff);
+                }
+                let mask = (0..8)
+                    .filter(|&s| {
+                        cells
+                            .sub_bounds(b, s)
+                            .is_some_and(|(lo, hi)| visible(lo, hi))
+                    })
+                    .fold(0u8, |m, s| m | 1 << s);
+                ((mask != 0) as u8, mask)
+            })
+            .unzip();
         Occupancy {
             blocks: cells.blocks,
             flags,
             distances: Vec::new(),
+            masks: if cells.sub.is_empty() {
+                Vec::new()
+            } else {
+                masks
+            },
         }
     }
 
@@ -129,6 +149,17 @@ impl Occupancy {
             1
         } else {
             self.distances[i + self.blocks[0] * (j + self.blocks[1] * k)]
+        }
+    }
+
+    /// The visible sub-blocks of block (i, j, k) (bit sx + 2·sy + 4·sz); all eight without a
+    /// sub-block level.
+    #[inline(always)]
+    pub fn mask(&self, i: usize, j: usize, k: usize) -> u8 {
+        if self.masks.is_empty() {
+            0xff
+        } else {
+            self.masks[i + self.blocks[0] * (j + self.blocks[1] * k)]
         }
     }
 

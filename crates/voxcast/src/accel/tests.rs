@@ -222,6 +222,7 @@ fn the_distance_map_is_the_chebyshev_distance() {
         blocks,
         flags: flags.clone(),
         distances: Vec::new(),
+        masks: Vec::new(),
     }
     .with_distances();
     let at = |i: usize| [i % 7, (i / 7) % 5, i / 35];
