@@ -94,14 +94,15 @@ impl RayShader {
         if !(len_sq > min_gradient * min_gradient) {
             return c;
         }
-        let mut n = gradient * -len_sq.sqrt().recip();
-        if n.dot(self.to_eye) < 0.0 {
-            n = -n;
-        }
+        let n = gradient * -len_sq.sqrt().recip();
+        // Two-sided: flip n to face the eye. Negating a dot product is exact, so flipping the
+        // two products' signs equals flipping n, without a branch the data makes random.
+        let flip = ((n.dot(self.to_eye) < 0.0) as u32) << 31;
+        let facing = |d: f32| f32::from_bits(d.to_bits() ^ flip);
         let s = &self.shader;
-        let n_dot_l = n.dot(self.light).max(0.0);
+        let n_dot_l = facing(n.dot(self.light)).max(0.0);
         let spec = if s.specular > 0.0 && n_dot_l > 0.0 {
-            let n_dot_h = n.dot(self.half).max(0.0);
+            let n_dot_h = facing(n.dot(self.half)).max(0.0);
             s.specular
                 * match self.integral_shininess {
                     Some(e) => powi(n_dot_h, e),

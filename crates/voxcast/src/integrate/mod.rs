@@ -71,9 +71,8 @@ impl Lattice {
     /// The segments whose samples fall inside `iv`.
     #[inline]
     pub fn segments(&self, iv: Interval) -> std::ops::Range<u32> {
-        let first = ((iv.t0 / self.step - self.offset).ceil().max(0.0) as u32).min(self.count());
-        let mut end =
-            (((iv.t1 / self.step - self.offset).floor() + 1.0).max(0.0) as u32).min(self.full);
+        let first = ceil_u32(iv.t0 / self.step - self.offset).min(self.count());
+        let mut end = floor_u32_plus_one(iv.t1 / self.step - self.offset).min(self.full);
         // The shortened last segment's sample is off the step lattice: decide it directly.
         if self.last > 0.0 && end == self.full {
             let t = self.sample(self.full).0;
@@ -82,6 +81,31 @@ impl Lattice {
             }
         }
         first..end.max(first)
+    }
+}
+
+/// `x.ceil().max(0.0) as u32` without the libm call that `ceil` is on baseline x86_64 (no
+/// SSE4.1): truncate, then round up a fraction. NaN gives 0, as before.
+#[inline(always)]
+fn ceil_u32(x: f32) -> u32 {
+    if !(x > 0.0) {
+        return 0;
+    }
+    let t = x as u32; // saturating
+    if (t as f32) < x {
+        t.saturating_add(1)
+    } else {
+        t
+    }
+}
+
+/// `(x.floor() + 1.0).max(0.0) as u32` likewise (equal for |x| < 2^24, all a lattice holds).
+#[inline(always)]
+fn floor_u32_plus_one(x: f32) -> u32 {
+    if x >= 0.0 {
+        (x as u32).saturating_add(1)
+    } else {
+        0
     }
 }
 
@@ -236,5 +260,30 @@ mod tests {
         let b = l.segments(Interval { t0: 0.42, t1: 1.05 });
         assert_eq!((a.start, a.end, b.start, b.end), (0, 4, 4, 11));
         assert_eq!(l.segments(Interval { t0: 1.0, t1: 1.02 }), 10..10);
+    }
+
+    #[test]
+    fn the_rounding_helpers_equal_ceil_and_floor() {
+        let mut xs = vec![
+            f32::NAN,
+            -0.0,
+            0.0,
+            -1.0,
+            -0.5,
+            -1.5,
+            -3e9,
+            3e9,
+            1e7,
+            16777215.0,
+        ];
+        xs.extend((-400..400).map(|i| i as f32 * 0.37));
+        xs.extend((0..50).map(|i| i as f32));
+        for x in xs {
+            assert_eq!(ceil_u32(x), x.ceil().max(0.0) as u32, "ceil {x}");
+            if x.abs() < 16777216.0 {
+                let want = (x.floor() + 1.0).max(0.0) as u32;
+                assert_eq!(floor_u32_plus_one(x), want, "floor {x}");
+            }
+        }
     }
 }
