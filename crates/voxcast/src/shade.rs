@@ -87,6 +87,21 @@ fn powi(mut x: f32, mut n: u32) -> f32 {
 }
 
 impl RayShader {
+    /// Towards the eye, towards the light, and the half vector (grid axes, unit).
+    pub fn vectors(&self) -> (Vec3A, Vec3A, Vec3A) {
+        (self.to_eye, self.light, self.half)
+    }
+
+    /// The coefficients and light this ray shades with.
+    pub fn coefficients(&self) -> &Shader {
+        &self.shader
+    }
+
+    /// The shininess when it is a whole number up to 256 (taken by repeated squaring).
+    pub fn integral_shininess(&self) -> Option<u32> {
+        self.integral_shininess
+    }
+
     /// See [`Shader::shade`].
     #[inline]
     pub fn shade(&self, c: Vec4, gradient: Vec3A, min_gradient: f32) -> Vec4 {

@@ -8,6 +8,7 @@ mod composite;
 mod isosurface;
 mod projection;
 mod runs;
+mod shade8;
 
 use glam::{Vec3A, Vec4};
 

@@ -7,7 +7,7 @@
 
 use glam::{Vec3A, Vec4};
 
-use super::Integrator;
+use super::{shade8, Integrator};
 use crate::sample::Field;
 use crate::shade::RayShader;
 
@@ -77,6 +77,8 @@ impl Integrator<'_> {
         floor: f32,
     ) -> Option<u32> {
         let (mut colour, mut transmittance) = (carry.colour, carry.transmittance);
+        // Shade the chunk's visible samples together where the CPU allows (see shade8).
+        let vector = shader.filter(|s| shade8::available(s));
         let mut k = ks;
         let end = 'run: loop {
             if k >= ke {
@@ -84,10 +86,34 @@ impl Integrator<'_> {
             }
             let n = ((ke - k) as usize).min(8);
             let index = self.lut.indices8(&field.values8(base, delta, k as f32, n));
-            for (i, &e) in index.iter().enumerate().take(n) {
-                let mut c = self.lut.entry(e);
+            let mut cs = index.map(|e| self.lut.entry(e));
+            if let Some(shader) = vector {
+                // Gradients of the visible samples; the others keep a zero one, which
+                // leaves them as they are.
+                let mut g = [[0.0f32; 8]; 3];
+                let mut any = false;
+                for (i, c) in cs.iter_mut().enumerate().take(n) {
+                    if c.w > 0.0 {
+                        let p = base + delta * (k + i as u32) as f32;
+                        let gi = field.gradient(p, self.inv_two_spacing);
+                        if let Some(go) = self.gradient_opacity {
+                            *c *= go.factor(gi.length());
+                        }
+                        (g[0][i], g[1][i], g[2][i]) = (gi.x, gi.y, gi.z);
+                        any = true;
+                    }
+                }
+                #[cfg(target_arch = "x86_64")]
+                if any {
+                    // SAFETY: `vector` is set only where `shade8::available` found AVX2 and
+                    // an integral shininess.
+                    unsafe { shade8::shade8(shader, &mut cs, &g, self.min_gradient) };
+                }
+            }
+            for (i, &c0) in cs.iter().enumerate().take(n) {
+                let mut c = c0;
                 // Only visible samples pay for a gradient.
-                if c.w > 0.0 {
+                if vector.is_none() && c.w > 0.0 {
                     let p = base + delta * (k + i as u32) as f32;
                     let g = field.gradient(p, self.inv_two_spacing);
                     if let Some(go) = self.gradient_opacity {

@@ -1,0 +1,116 @@
+//! Blinn-Phong for the eight samples of a chunk at once (AVX2, chosen at run time): the same
+//! operations as [`RayShader::shade`] lane by lane, in its order and with no fused
+//! multiply-add, so the colours are bit-identical to shading the samples one by one.
+
+use glam::{Vec3A, Vec4};
+
+use crate::shade::RayShader;
+
+/// Can [`shade8`] stand in for `shader.shade` on this CPU? It needs AVX2 and an integral
+/// shininess (a fractional one goes through `powf`, which has no exact vector twin).
+pub(super) fn available(shader: &RayShader) -> bool {
+    shader.integral_shininess().is_some() && detected()
+}
+
+fn detected() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::sync::OnceLock;
+        static ON: OnceLock<bool> = OnceLock::new();
+        *ON.get_or_init(|| {
+            is_x86_feature_detected!("avx2")
+                && std::env::var_os("VOXCAST_SIMD").is_none_or(|v| v != "off")
+        })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Shades `c[i]` with gradient `(gx[i], gy[i], gz[i])` for every lane, as
+/// `shader.shade(c[i], g, min_gradient)` would (a zero gradient leaves a colour as it is).
+///
+/// # Safety
+/// The CPU must have AVX2 and `available(shader)` must hold.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn shade8(
+    shader: &RayShader,
+    c: &mut [Vec4; 8],
+    g: &[[f32; 8]; 3],
+    min_gradient: f32,
+) {
+    use std::arch::x86_64::*;
+    let (to_eye, light, half) = shader.vectors();
+    let s = shader.coefficients();
+    let exponent = shader.integral_shininess().unwrap_or(1);
+    let ld = |a: &[f32; 8]| _mm256_loadu_ps(a.as_ptr());
+    let (gx, gy, gz) = (ld(&g[0]), ld(&g[1]), ld(&g[2]));
+    // Colour channels, lane per sample.
+    let mut ch = [[0.0f32; 8]; 4];
+    for (i, ci) in c.iter().enumerate() {
+        for (a, v) in ci.to_array().into_iter().enumerate() {
+            ch[a][i] = v;
+        }
+    }
+    let (r, gr, b, alpha) = (ld(&ch[0]), ld(&ch[1]), ld(&ch[2]), ld(&ch[3]));
+    let zero = _mm256_setzero_ps();
+    let splat = _mm256_set1_ps;
+    // (x·x' + y·y') + z·z', glam's order.
+    let dot = |x: __m256, y: __m256, z: __m256, v: Vec3A| {
+        _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(x, splat(v.x)), _mm256_mul_ps(y, splat(v.y))),
+            _mm256_mul_ps(z, splat(v.z)),
+        )
+    };
+    let len_sq = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(gx, gx), _mm256_mul_ps(gy, gy)),
+        _mm256_mul_ps(gz, gz),
+    );
+    let lit = _mm256_cmp_ps::<_CMP_GT_OQ>(len_sq, splat(min_gradient * min_gradient));
+    // n = g · −(1/√|g|²)
+    let scale = _mm256_xor_ps(
+        _mm256_div_ps(splat(1.0), _mm256_sqrt_ps(len_sq)),
+        splat(-0.0),
+    );
+    let (nx, ny, nz) = (
+        _mm256_mul_ps(gx, scale),
+        _mm256_mul_ps(gy, scale),
+        _mm256_mul_ps(gz, scale),
+    );
+    // Two-sided: negate the products where n faces away from the eye.
+    let flip = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_LT_OQ>(dot(nx, ny, nz, to_eye), zero),
+        splat(-0.0),
+    );
+    let n_dot_l = _mm256_max_ps(_mm256_xor_ps(dot(nx, ny, nz, light), flip), zero);
+    let spec = if s.specular > 0.0 {
+        let mut x = _mm256_max_ps(_mm256_xor_ps(dot(nx, ny, nz, half), flip), zero);
+        let (mut p, mut e) = (splat(1.0), exponent);
+        while e > 0 {
+            if e & 1 == 1 {
+                p = _mm256_mul_ps(p, x);
+            }
+            x = _mm256_mul_ps(x, x);
+            e >>= 1;
+        }
+        let on = _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_l, zero);
+        _mm256_and_ps(_mm256_mul_ps(splat(s.specular), p), on)
+    } else {
+        zero
+    };
+    let k = _mm256_add_ps(splat(s.ambient), _mm256_mul_ps(splat(s.diffuse), n_dot_l));
+    let sa = _mm256_mul_ps(spec, alpha);
+    let channel = |v: __m256| {
+        let shaded = _mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(v, k), sa), alpha);
+        _mm256_blendv_ps(v, shaded, lit)
+    };
+    let st = |a: &mut [f32; 8], v: __m256| _mm256_storeu_ps(a.as_mut_ptr(), v);
+    st(&mut ch[0], channel(r));
+    st(&mut ch[1], channel(gr));
+    st(&mut ch[2], channel(b));
+    for (i, ci) in c.iter_mut().enumerate() {
+        *ci = Vec4::new(ch[0][i], ch[1][i], ch[2][i], ci.w);
+    }
+}
