@@ -311,7 +311,7 @@ impl Renderer {
     /// lossless structures.
     pub fn memory(&self) -> Vec<(&'static str, usize)> {
         let (cells, occupancy, distances) = self.skipping.as_ref().map_or((0, 0, 0), |(c, o)| {
-            (c.bytes(), o.flags.len(), o.distances.len())
+            (c.bytes(), o.flags.len() + o.masks.len(), o.distances.len())
         });
         let tables = (self.lut.len() + self.display_lut.len()) * 16
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)

@@ -15,7 +15,7 @@ mod parc;
 mod pyramid;
 
 pub use dda::SkipIntervals;
-pub use macrocell::{Macrocells, BLOCK};
+pub use macrocell::{Macrocells, BLOCK, SUB};
 pub use occupancy::{Occupancy, Visibility};
 pub use parc::{DepthBounds, ParcBoxes};
 pub use pyramid::{Level, Pyramid, PyramidClass, RangeTable, MAX_LEVELS};
