@@ -327,7 +327,12 @@ impl Renderer {
             ("occupancy", occupancy),
             ("distances", distances),
             ("parc_boxes", self.parc.as_ref().map_or(0, ParcBoxes::bytes)),
-            ("parc_buffers", self.parc.as_ref().map_or(0, |_| w * h * 8)),
+            (
+                "parc_buffers",
+                self.parc
+                    .as_ref()
+                    .map_or(0, |_| DepthBounds::bytes_for(w as u32, h as u32)),
+            ),
             ("pyramid", self.pyramid.as_ref().map_or(0, |p| p.0.bytes())),
             (
                 "pyramid_class",
@@ -541,7 +546,7 @@ impl Renderer {
                         for x in x0..x1 {
                             let mut input = self.ray_input(x, y);
                             if let (Some(input), Some(b)) = (&mut input, bounds) {
-                                input.span = b.span(x, y);
+                                input.span = b.span(x, y, input.length);
                                 if !(input.span.t0 < input.span.t1) {
                                     pixels.push(Vec4::ZERO);
                                     continue;

@@ -8,7 +8,7 @@
 //! surface block's box to its pixel rectangle and, for every pixel in it, intersects the
 //! pixel's own ray with the box exactly. The nearest entry and farthest exit over the boxes
 //! are the depth bounds. Work per frame: the projected area of the surface blocks, in bands
-//! of rows over the thread pool; memory: 8 bytes per pixel and 12 per surface block.
+//! of rows over the thread pool; memory: 4 bytes per pixel (two 16-bit depths) and 12 per surface block.
 
 use glam::{DVec3, Vec3A};
 use rayon::prelude::*;
@@ -79,8 +79,29 @@ pub struct DepthBounds {
     pub width: u32,
     /// Image height.
     pub height: u32,
-    /// Per pixel, row by row.
-    pub spans: Vec<Interval>,
+    /// Per pixel, row by row: the first and last depth as 16-bit fractions of the pixel's
+    /// ray length, rounded outward (`[1, 0]`: the ray meets no visible block). Half the bytes
+    /// of two f32 buffers, and the stretch decoded still contains the true one.
+    pub spans: Vec<[u16; 2]>,
+}
+
+/// The largest depth code: the ray's full length.
+const DEPTH_CODES: f32 = 65535.0;
+
+/// The code of a pixel whose ray meets no visible block.
+const MISSED: [u16; 2] = [1, 0];
+
+/// `[t0, t1]` on a ray of length `len` as codes that contain it: a code is 1/65535 of the
+/// ray, and each end moves one more code outward than rounding needs, so the f32 error of
+/// decoding (~1e-7 of `len`) never narrows the stretch.
+fn encode(t0: f32, t1: f32, len: f32) -> [u16; 2] {
+    if !(t0 < t1) || !(len > 0.0) {
+        return MISSED;
+    }
+    let scale = DEPTH_CODES / len;
+    let q0 = ((t0 * scale).floor() - 1.0).clamp(0.0, DEPTH_CODES);
+    let q1 = ((t1 * scale).ceil() + 1.0).clamp(0.0, DEPTH_CODES);
+    [q0 as u16, q1 as u16]
 }
 
 /// Pixel position of world point `p` (x right, y down, pixel centres at +0.5), or `None`
@@ -159,7 +180,7 @@ impl DepthBounds {
         // Boxes widened a little, so that a ray grazing a face (or lying in its plane, where
         // the slab arithmetic gives NaN) still counts as meeting it.
         let eps = 1e-3;
-        let spans: Vec<Vec<Interval>> = (0..bands)
+        let spans: Vec<Vec<[u16; 2]>> = (0..bands)
             .into_par_iter()
             .map(|band| {
                 let (r0, r1) = (band * BAND, ((band + 1) * BAND).min(h));
@@ -222,12 +243,11 @@ impl DepthBounds {
                 (0..n)
                     .map(|i| {
                         if len[i] < 0.0 {
-                            Interval { t0: 1.0, t1: 0.0 }
+                            MISSED
                         } else {
-                            Interval {
-                                t0: (near[i] - margin).max(0.0),
-                                t1: (far[i] + margin).min(len[i]),
-                            }
+                            let t0 = (near[i] - margin).max(0.0);
+                            let t1 = (far[i] + margin).min(len[i]);
+                            encode(t0, t1, len[i])
                         }
                     })
                     .collect()
@@ -240,19 +260,74 @@ impl DepthBounds {
         }
     }
 
-    /// The stretch of pixel (x, y)'s ray to sample.
+    /// The stretch of pixel (x, y)'s ray, of length `len` (the one `build` was given), to
+    /// sample; empty (`t0 > t1`) where the ray meets no visible block.
     #[inline]
-    pub fn span(&self, x: u32, y: u32) -> Interval {
-        self.spans[(y * self.width + x) as usize]
+    pub fn span(&self, x: u32, y: u32, len: f32) -> Interval {
+        let [q0, q1] = self.spans[(y * self.width + x) as usize];
+        if q0 > q1 {
+            return Interval { t0: 1.0, t1: 0.0 };
+        }
+        let unit = len / DEPTH_CODES;
+        let t1 = if q1 == u16::MAX {
+            len
+        } else {
+            q1 as f32 * unit
+        };
+        Interval {
+            t0: q0 as f32 * unit,
+            t1,
+        }
     }
 
-    /// Bytes held (the two depth buffers).
+    /// Bytes held (the two 16-bit depth buffers).
     pub fn bytes(&self) -> usize {
-        self.spans.len() * 8
+        self.spans.len() * 4
+    }
+
+    /// Bytes the depth buffers of a `width` × `height` frame take.
+    pub fn bytes_for(width: u32, height: u32) -> usize {
+        width as usize * height as usize * 4
     }
 
     /// Pixels whose rays meet no visible data.
     pub fn empty_pixels(&self) -> usize {
-        self.spans.iter().filter(|s| !(s.t0 < s.t1)).count()
+        self.spans.iter().filter(|s| s[0] > s[1]).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn coded_depths_contain_the_true_stretch() {
+        let mut checked = 0;
+        for len in [1e-3f32, 0.7, 13.0, 443.4, 1e5] {
+            for i in 0..=200 {
+                for j in i..=200 {
+                    let (t0, t1) = (len * i as f32 / 200.0, len * j as f32 / 200.0);
+                    let bounds = DepthBounds {
+                        width: 1,
+                        height: 1,
+                        spans: vec![encode(t0, t1, len)],
+                    };
+                    let s = bounds.span(0, 0, len);
+                    if t0 < t1 {
+                        assert!(s.t0 <= t0 && s.t1 >= t1, "{t0}..{t1} of {len}: {s:?}");
+                        // Outward by at most three codes.
+                        assert!(t0 - s.t0 <= 3.0 * len / DEPTH_CODES, "{t0} {s:?}");
+                        assert!(s.t1 - t1 <= 3.0 * len / DEPTH_CODES, "{t1} {s:?}");
+                        assert!(s.t1 <= len);
+                    } else {
+                        assert!(s.t0 > s.t1, "an empty stretch stays empty: {s:?}");
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 5 * 201 * 202 / 2);
+        assert_eq!(encode(f32::INFINITY, f32::NEG_INFINITY, 10.0), MISSED);
+        assert_eq!(encode(1.0, 2.0, f32::NAN), MISSED);
     }
 }

@@ -114,3 +114,91 @@ pub(super) unsafe fn shade8(
         *ci = Vec4::new(ch[0][i], ch[1][i], ch[2][i], ci.w);
     }
 }
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use glam::{Vec3A, Vec4};
+
+    use super::*;
+    use crate::shade::{Shader, MIN_GRADIENT};
+
+    /// A small deterministic generator (xorshift), so a failure names a reproducible case.
+    fn uniform(state: &mut u32) -> f32 {
+        *state ^= *state << 13;
+        *state ^= *state >> 17;
+        *state ^= *state << 5;
+        (*state >> 8) as f32 / (1u32 << 24) as f32
+    }
+
+    #[test]
+    fn eight_shaded_samples_equal_the_scalar_shader_bit_for_bit() {
+        let mut state = 0x9e37_79b9;
+        let mut checked = 0;
+        for (specular, shininess, light) in [
+            (0.3, 10.0, None),
+            (0.0, 10.0, None),
+            (0.5, 1.0, Some(Vec3A::new(0.3, -0.8, 0.52).normalize())),
+            (0.9, 64.0, Some(Vec3A::Z)),
+            (0.2, 0.0, None),
+        ] {
+            let shader = Shader {
+                ambient: 0.15,
+                diffuse: 0.75,
+                specular,
+                shininess,
+                light,
+            };
+            for _ in 0..200 {
+                let view = Vec3A::new(
+                    uniform(&mut state) - 0.5,
+                    uniform(&mut state) - 0.5,
+                    uniform(&mut state) - 0.5,
+                )
+                .normalize_or(Vec3A::Z);
+                let ray = shader.along(view);
+                if !available(&ray) {
+                    eprintln!("no AVX2 here: the eight-sample shader is not used");
+                    return;
+                }
+                let mut c = [Vec4::ZERO; 8];
+                let mut g = [[0.0f32; 8]; 3];
+                for i in 0..8 {
+                    let a = uniform(&mut state);
+                    c[i] = Vec4::new(
+                        uniform(&mut state) * a,
+                        uniform(&mut state) * a,
+                        uniform(&mut state) * a,
+                        a,
+                    );
+                    let scale = [0.0, 1e-7, 1.0, 300.0][(uniform(&mut state) * 4.0) as usize];
+                    for axis in &mut g {
+                        axis[i] = (uniform(&mut state) - 0.5) * scale;
+                    }
+                }
+                g[0][3] = f32::NAN;
+                let want: Vec<Vec4> = (0..8)
+                    .map(|i| {
+                        let gi = Vec3A::new(g[0][i], g[1][i], g[2][i]);
+                        ray.shade(c[i], gi, MIN_GRADIENT)
+                    })
+                    .collect();
+                let mut got = c;
+                // SAFETY: `available` found AVX2 and an integral shininess.
+                unsafe { shade8(&ray, &mut got, &g, MIN_GRADIENT) };
+                for i in 0..8 {
+                    assert_eq!(
+                        got[i].to_array().map(f32::to_bits),
+                        want[i].to_array().map(f32::to_bits),
+                        "lane {i}: {} vs {} (colour {}, gradient {:?})",
+                        got[i],
+                        want[i],
+                        c[i],
+                        [g[0][i], g[1][i], g[2][i]]
+                    );
+                }
+                checked += 8;
+            }
+        }
+        assert_eq!(checked, 5 * 200 * 8);
+    }
+}
