@@ -185,3 +185,22 @@ fn fuzzed_files_that_put_dicom_rs_out_of_step_with_the_walk() {
         assert!(e.contains(want), "{name}: {e}");
     }
 }
+
+#[test]
+fn a_fuzzed_rle_segment_count_is_refused_before_the_decoder_allocates_it() {
+    // found by the dicom fuzz target: an RLE frame whose header claims 1.5 billion segments,
+    // for which dicom-rs 0.10 allocates a 6 GB offset table before it checks the frame's size
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
+    let name = "dicom-rle-segment-count-6gb.dcm";
+    let e = refused(name, &std::fs::read(dir.join(name)).unwrap());
+    assert!(
+        e.contains("the RLE header declares") && e.contains("segments"),
+        "{name}: {e}"
+    );
+    // and a frame of the right layout but offsets past its end
+    let mut frame = rle_frame(2);
+    frame[8..12].copy_from_slice(&5000u32.to_le_bytes());
+    let b = dicom_image(RLE, 16, 16, 1, 16, Px::Fragments(vec![frame]));
+    let e = refused("rle-offset-past-frame", &b);
+    assert!(e.contains("RLE segment 1 starts at byte 5000"), "{e}");
+}

@@ -30,6 +30,42 @@ pub(crate) enum Family {
     Jpeg2000,
 }
 
+/// The RLE Lossless transfer syntax, whose frames carry the segment table [`rle_header`] checks.
+pub(crate) const RLE_LOSSLESS: &str = "1.2.840.10008.1.2.5";
+
+/// Checks an RLE Lossless frame's header (PS3.5 G.5): sixteen little-endian u32, the number
+/// of segments (at least `segments`, one per byte of each sample, at most 15), then their
+/// offsets, the first just past the header, in order and inside the frame. dicom-rs 0.10
+/// allocates as many offsets as the count claims before looking at the frame's length (6 GB
+/// from a fuzzed 48 KB file) and indexes past a short frame.
+pub(crate) fn rle_header(b: &[u8], segments: u32) -> Result<(), String> {
+    if b.len() < 64 {
+        return Err(format!(
+            "an RLE frame of {} bytes, shorter than its 64-byte header",
+            b.len()
+        ));
+    }
+    let le = |p: usize| u32::from_le_bytes([b[p], b[p + 1], b[p + 2], b[p + 3]]);
+    let n = le(0);
+    if n < segments || n > 15 {
+        return Err(format!(
+            "the RLE header declares {n} segments; {segments} expected (one per byte of each sample, 15 at most)"
+        ));
+    }
+    let mut previous = 64;
+    for i in 0..n as usize {
+        let offset = le(4 + 4 * i);
+        if (i == 0 && offset != 64) || offset < previous || offset as usize > b.len() {
+            return Err(format!(
+                "RLE segment {i} starts at byte {offset}: out of order or outside the frame of {} bytes",
+                b.len()
+            ));
+        }
+        previous = offset;
+    }
+    Ok(())
+}
+
 /// The family of transfer syntax `ts` (a UID), or `None` for the others (RLE, deflate, …).
 pub(crate) fn family(ts: &str) -> Option<Family> {
     match ts {
@@ -212,6 +248,44 @@ mod tests {
         jp2.extend_from_slice(b"jp2c");
         jp2.extend_from_slice(&cs);
         assert_eq!(declared(Family::Jpeg2000, &jp2).unwrap().width, 64);
+    }
+
+    #[test]
+    fn rle_headers_are_checked_before_the_decoder() {
+        let header = |n: u32, offsets: &[u32], len: usize| {
+            let mut b = vec![0u8; len.max(64)];
+            b[..4].copy_from_slice(&n.to_le_bytes());
+            for (i, o) in offsets.iter().enumerate() {
+                b[4 + 4 * i..8 + 4 * i].copy_from_slice(&o.to_le_bytes());
+            }
+            b.truncate(len);
+            b
+        };
+        assert_eq!(rle_header(&header(2, &[64, 100], 200), 2), Ok(()));
+        assert_eq!(rle_header(&header(1, &[64], 64), 1), Ok(()));
+        // the fuzzed count (≈ 1.5 billion segments)
+        let e = rle_header(&header(1_549_074_434, &[64], 200), 2).unwrap_err();
+        assert!(e.contains("1549074434 segments"), "{e}");
+        assert!(
+            rle_header(&header(1, &[64], 200), 2).is_err(),
+            "too few for 16 bits"
+        );
+        assert!(
+            rle_header(&header(2, &[64, 300], 200), 2).is_err(),
+            "past the frame"
+        );
+        assert!(
+            rle_header(&header(2, &[64, 63], 200), 2).is_err(),
+            "out of order"
+        );
+        assert!(
+            rle_header(&header(1, &[0], 200), 1).is_err(),
+            "inside the header"
+        );
+        assert!(
+            rle_header(&header(1, &[64], 40), 1).is_err(),
+            "shorter than the header"
+        );
     }
 
     #[test]

@@ -723,6 +723,12 @@ fn decode_frame(
             )));
         }
     }
+    if uid == codec::RLE_LOSSLESS {
+        let bytes = obj
+            .frame_pixel_data(f as u32)
+            .ok_or_else(|| e("not found among the fragments".into()))?;
+        codec::rle_header(&bytes, u32::from(h.bits).div_ceil(8)).map_err(e)?;
+    }
     let mut out = Vec::new();
     // the decoders are third-party code (some of it C) on hostile bytes; dicom-pixeldata 0.10's
     // RLE decoder panicked on fuzzed data (an out-of-bounds index): a panic is a corrupt file
