@@ -228,14 +228,16 @@ ESS and proximity clouds change no pixel (zero-opacity samples add exactly nothi
 termination at `early_termination` 0.99 leaves at most 1% of the light, within a few 8-bit levels.
 PARC is lossless too but off by default: it is per-frame work that pays for itself only where the
 DDA still walks a lot of empty blocks before and after the data (see the tables), and its depth
-buffers cost 8 bytes per pixel. Russian roulette is unbiased but noisy per frame, and the pyramid
+buffers cost 4 bytes per pixel (two 16-bit fractions of each ray's length, rounded outward). Russian roulette is unbiased but noisy per frame, and the pyramid
 techniques are lossy: all opt-in.
 
 ## The techniques
 
 - `ert`: early ray termination once accumulated opacity reaches `render.early_termination`.
 - `ess`: content-based empty-space skipping [KW03]: 8³-voxel macrocells store min/max over the
-  filter's footprint; a block whose range maps to zero opacity is skipped by a 3D DDA.
+  filter's footprint; a block whose range maps to zero opacity is skipped by a 3D DDA. Inside a
+  partly visible block, its eight 4³ sub-blocks (bounds coded onto 16 bits, rounded outward)
+  are skipped the same way: a second level, lossless too.
 - `proximity`: proximity clouds [CS94]: a Chebyshev distance map over the macrocells lets the DDA
   jump the whole empty cube around a block.
 - `parc`: PARC [SA95]: per frame, the surface blocks (visible blocks with an empty face neighbour)
@@ -266,7 +268,7 @@ MEMORY_HEAD = """## Memory per structure
 
 From `Renderer::memory()` (printed by `voxcast bench` as its `memory_bytes` line). The lossless
 structures (macrocells, occupancy, distance map, PARC) must stay within 15% of the volume's bytes;
-the PARC buffers (8 bytes per pixel) dominate them at 512² for small volumes.
+the PARC buffers (4 bytes per pixel) dominate them at 512² for small volumes.
 """
 
 FOOTER = """

@@ -204,3 +204,18 @@ fn a_fuzzed_rle_segment_count_is_refused_before_the_decoder_allocates_it() {
     let e = refused("rle-offset-past-frame", &b);
     assert!(e.contains("RLE segment 1 starts at byte 5000"), "{e}");
 }
+
+#[test]
+fn a_meta_element_past_the_group_length_moves_the_walk_as_it_moves_dicom_rs() {
+    // found by the dicom fuzz target (1.4 GB peak from 396 bytes): the last file meta element
+    // runs 8 bytes past the group length; dicom-rs starts the data set where that element
+    // ends, inside a text value, and read 'M_TE' as a length; the walk used to start at the
+    // group length and saw a well-formed data set
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
+    let name = "dicom-meta-overshoots-group-length-1.4gb.dcm";
+    let e = refused(name, &std::fs::read(dir.join(name)).unwrap());
+    assert!(
+        e.contains("claims") && e.contains("bytes, only"),
+        "{name}: {e}"
+    );
+}

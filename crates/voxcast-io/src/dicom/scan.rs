@@ -86,23 +86,35 @@ pub(crate) fn check(b: &[u8], path: &Path) -> Result<Scan> {
     let lie = |tag: (u16, u16), len: u64, left: usize| {
         Error::file(path, format!("DICOM element ({:04X},{:04X}) claims {len} bytes, only {left} follow (corrupt or hostile file)", tag.0, tag.1))
     };
-    // file meta group: always explicit VR little endian. dicom-rs ends it where its group
-    // length (0002,0000) says, so the walk does too (else at the first other group).
-    let mut meta_end = usize::MAX;
-    if p + 12 <= b.len()
+    // File meta group: always explicit VR little endian. dicom-rs reads elements (of any
+    // group) until their bytes reach the group length (0002,0000), so the last one may run
+    // past it: the data set starts where that element ends, and the walk must start there
+    // too (a fuzzed file whose meta element overshot its group length by 8 bytes had dicom-rs
+    // parse text as a 1.4 GB element the walk never saw).
+    let group_length = if p + 12 <= b.len()
         && u16le(p) == 0x0002
         && u16le(p + 2) == 0x0000
         && &b[p + 4..p + 6] == b"UL"
     {
-        let gl = u32le(p + 8) as usize;
-        if gl > b.len() - (p + 12) {
-            return Err(lie((0x0002, 0x0000), gl as u64, b.len() - (p + 12)));
+        let gl = u32le(p + 8) as u64;
+        if gl > (b.len() - (p + 12)) as u64 {
+            return Err(lie((0x0002, 0x0000), gl, b.len() - (p + 12)));
         }
-        meta_end = p + 12 + gl;
-    }
+        p += 12;
+        Some(gl)
+    } else {
+        None
+    };
     let mut ts = String::new();
-    while p + 8 <= b.len() && p < meta_end && u16le(p) == 0x0002 {
-        let tag = (0x0002, u16le(p + 2));
+    let mut read = 0u64;
+    while p + 8 <= b.len()
+        && match group_length {
+            Some(gl) => read < gl,
+            // without a group length dicom-rs refuses the file; walk group 2 all the same
+            None => u16le(p) == 0x0002,
+        }
+    {
+        let tag = (u16le(p), u16le(p + 2));
         let vr = [b[p + 4], b[p + 5]];
         let (len, hdr) = if SHORT.contains(&&vr) {
             (u16le(p + 6) as u64, 8)
@@ -115,15 +127,13 @@ pub(crate) fn check(b: &[u8], path: &Path) -> Result<Scan> {
         if len > b.len().saturating_sub(start) as u64 {
             return Err(lie(tag, len, b.len().saturating_sub(start)));
         }
-        if tag.1 == 0x0010 {
+        if tag == (0x0002, 0x0010) {
             ts = String::from_utf8_lossy(&b[start..start + len as usize])
                 .trim_end_matches(['\0', ' '])
                 .to_string();
         }
         p = start + len as usize;
-    }
-    if meta_end != usize::MAX {
-        p = meta_end;
+        read += hdr as u64 + len;
     }
     let (explicit, big) = match ts.as_str() {
         "1.2.840.10008.1.2" => (false, false),
