@@ -1,9 +1,9 @@
 //! The shader's uniform block: the frame's camera, grid and integration parameters, laid out
-//! as `Params` in raycast.wgsl (every field a 16-byte vector, so no padding rules apply).
+//! as `Params` in field.wgsl (every field a 16-byte vector, so no padding rules apply).
 
 use bytemuck::{Pod, Zeroable};
 
-/// `Params` of raycast.wgsl.
+/// `Params` of field.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub(crate) struct Params {

@@ -1,5 +1,5 @@
-//! The ray-casting shader specialized to a scene: constants prepended to raycast.wgsl, so a
-//! pipeline carries only the mode, filter and options its scene uses.
+//! The ray-casting shader specialized to a scene: constants prepended to field.wgsl and
+//! raycast.wgsl, so a pipeline carries only the mode, filter and options its scene uses.
 
 use std::fmt::Write;
 
@@ -28,6 +28,9 @@ pub(crate) struct ShaderConfig {
     pub bisection: bool,
 }
 
+/// Parameters, bindings, reconstruction, classification and shading.
+const FIELD: &str = include_str!("shaders/field.wgsl");
+/// Rays, the sample lattice, the integrators and the entry point.
 const RAYCAST: &str = include_str!("shaders/raycast.wgsl");
 
 impl ShaderConfig {
@@ -57,6 +60,7 @@ impl ShaderConfig {
         for (name, on) in flags {
             let _ = writeln!(s, "const {name}: bool = {on};");
         }
+        s.push_str(FIELD);
         s.push_str(RAYCAST);
         s
     }
