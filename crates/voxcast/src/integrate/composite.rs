@@ -14,6 +14,37 @@ use crate::shade::RayShader;
 use crate::transfer::Classification;
 
 impl Integrator<'_> {
+    /// Composites one sample's colour `c` front to back (eq. 4 in transmittance form) into
+    /// `(colour, transmittance)`, then applies the two ways a ray stops: early termination
+    /// at `floor`, and Russian roulette [DH92] past its threshold (a survivor carries 1/p of
+    /// the light from here on, so the expectation is the full integral; `draws` counts the
+    /// ray's draws from its seed `random`). True when the ray stops.
+    #[inline(always)]
+    pub(super) fn composite_sample(
+        &self,
+        c: Vec4,
+        (colour, transmittance): (&mut Vec4, &mut f32),
+        floor: f32,
+        random: u64,
+        draws: &mut u64,
+    ) -> bool {
+        *colour += c * *transmittance;
+        *transmittance *= 1.0 - c.w;
+        if *transmittance <= floor {
+            return true;
+        }
+        if let Some((below, survival)) = self.roulette {
+            if *transmittance < below {
+                *draws += 1;
+                if uniform(random, *draws) >= survival {
+                    return true;
+                }
+                *transmittance /= survival;
+            }
+        }
+        false
+    }
+
     /// The classified, shaded, step-corrected colour of the segment of length `len` sampled
     /// at distance `t`, position `p` (zero when transparent). `cache` remembers the last
     /// segment end point (pre-integration reuses it as the next segment's front).
@@ -132,23 +163,10 @@ impl Integrator<'_> {
                             &mut cache,
                         );
                         kf += 1.0;
-                        colour += c * transmittance;
-                        transmittance *= 1.0 - c.w;
-                        if transmittance <= floor {
+                        let carry = (&mut colour, &mut transmittance);
+                        if self.composite_sample(c, carry, floor, input.random, &mut draws) {
                             *samples += (k - range.start + 1) as u64;
                             return ControlFlow::Break(());
-                        }
-                        if let Some((below, survival)) = self.roulette {
-                            if transmittance < below {
-                                // [DH92]: survive with probability p and carry 1/p of the light
-                                // from here on, so the expectation is the full integral.
-                                draws += 1;
-                                if uniform(input.random, draws) >= survival {
-                                    *samples += (k - range.start + 1) as u64;
-                                    return ControlFlow::Break(());
-                                }
-                                transmittance /= survival;
-                            }
                         }
                     }
                     if range.end > full_end {

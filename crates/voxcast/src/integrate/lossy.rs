@@ -14,7 +14,7 @@ use std::ops::ControlFlow;
 
 use glam::{Vec3A, Vec4};
 
-use super::{uniform, Integrator, Lattice, RayInput};
+use super::{Integrator, Lattice, RayInput};
 use crate::accel::{Pyramid, PyramidClass};
 use crate::interval::{Interval, IntervalIterator};
 use crate::sample::Field;
@@ -199,19 +199,9 @@ impl Integrator<'_> {
                         self.coarse_segment(lossy.pyramid, level, input, shader.as_ref(), t0, len);
                     k += n;
                     *samples += 1;
-                    colour += c * transmittance;
-                    transmittance *= 1.0 - c.w;
-                    if transmittance <= floor {
+                    let carry = (&mut colour, &mut transmittance);
+                    if self.composite_sample(c, carry, floor, input.random, &mut draws) {
                         return ControlFlow::Break(());
-                    }
-                    if let Some((below, survival)) = self.roulette {
-                        if transmittance < below {
-                            draws += 1;
-                            if uniform(input.random, draws) >= survival {
-                                return ControlFlow::Break(());
-                            }
-                            transmittance /= survival;
-                        }
                     }
                     continue;
                 }
@@ -243,20 +233,9 @@ impl Integrator<'_> {
                     k += 1;
                     kf += 1.0;
                     *samples += 1;
-                    colour += c * transmittance;
-                    transmittance *= 1.0 - c.w;
-                    if transmittance <= floor {
+                    let carry = (&mut colour, &mut transmittance);
+                    if self.composite_sample(c, carry, floor, input.random, &mut draws) {
                         return ControlFlow::Break(());
-                    }
-                    if let Some((below, survival)) = self.roulette {
-                        if transmittance < below {
-                            // As the plain path: survivors carry 1/p of the light from here on.
-                            draws += 1;
-                            if uniform(input.random, draws) >= survival {
-                                return ControlFlow::Break(());
-                            }
-                            transmittance /= survival;
-                        }
                     }
                     if transmittance < lossy.beta {
                         break;
