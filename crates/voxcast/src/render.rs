@@ -14,7 +14,7 @@ use crate::accel::{
 use crate::camera::{intersect_box, orbit, Camera};
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::integrate::{GradientOpacity, Integrator, Lossy, RayInput, Scratch};
+use crate::integrate::{GradientOpacity, Integrator, Lossy, RayInput, Scratch, LANES};
 use crate::interval::{IndexRay, Interval, IntervalIterator, WholeRay};
 use crate::sample::{
     prefilter_bspline, BSplineKernel, CatmullRomKernel, Cubic, Field, Interpolation, Nearest,
@@ -208,7 +208,11 @@ impl Renderer {
             Mode::Isosurface => Visibility::Iso(self.integrator().iso_value),
             _ => Visibility::Opacity(&self.lut),
         };
-        let occupancy = self.pool.install(|| Occupancy::build(cells, visibility));
+        let dims = self.volume.grid().dims;
+        let occupancy = self
+            .pool
+            .install(|| Occupancy::build(cells, visibility))
+            .with_cell_mask(dims);
         if r.acceleration.proximity {
             occupancy.with_distances()
         } else {
@@ -311,7 +315,11 @@ impl Renderer {
     /// lossless structures.
     pub fn memory(&self) -> Vec<(&'static str, usize)> {
         let (cells, occupancy, distances) = self.skipping.as_ref().map_or((0, 0, 0), |(c, o)| {
-            (c.bytes(), o.flags.len() + o.masks.len(), o.distances.len())
+            (
+                c.bytes(),
+                o.flags.len() + o.masks.len() + o.cell_mask.as_ref().map_or(0, |m| m.bytes()),
+                o.distances.len(),
+            )
         });
         let tables = (self.lut.len() + self.display_lut.len()) * 16
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
@@ -380,7 +388,7 @@ impl Renderer {
         let bounds = self.depth_bounds();
         let bounds = bounds.as_ref();
         match &self.skipping {
-            Some((_, occupancy)) if self.scene.render.acceleration.ess => {
+            Some((_, occupancy)) if self.scene.render.acceleration.ess && std::env::var_os("VOXCAST_NODDA").is_none() => {
                 let skip = SkipIntervals {
                     occupancy,
                     margin: self.integrator().step,
@@ -500,6 +508,11 @@ impl Renderer {
                     r.roulette_survival as f32,
                 )
             }),
+            prefetch_ahead: std::env::var("VOXCAST_PF").ok().and_then(|v| v.parse().ok()),
+            cell_mask: match &self.skipping {
+                Some((_, o)) if r.acceleration.ess && std::env::var_os("VOXCAST_NOMASK").is_none() => o.cell_mask.as_ref(),
+                _ => None,
+            },
             lossy: self.pyramid.as_ref().map(|(pyramid, class)| {
                 let a = &r.acceleration;
                 let on = |flag: bool, v: f64| if flag { v as f32 } else { 0.0 };
@@ -532,6 +545,7 @@ impl Renderer {
         let tiles_x = w.div_ceil(TILE);
         let tiles = (tiles_x * h.div_ceil(TILE)) as usize;
         let integrator = self.integrator();
+        let packets = integrator.packets(field) && std::env::var_os("VOXCAST_NOPACKET").is_none();
         let done = AtomicUsize::new(0);
         let rendered: Vec<(Vec<Vec4>, u64)> = self.pool.install(|| {
             (0..tiles)
@@ -542,6 +556,34 @@ impl Renderer {
                     let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
                     let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
                     let mut samples = 0u64;
+                    let input = |x: u32, y: u32| {
+                        let mut input = self.ray_input(x, y)?;
+                        if let Some(b) = bounds {
+                            input.span = b.span(x, y, input.length);
+                            if !(input.span.t0 < input.span.t1) {
+                                return None;
+                            }
+                        }
+                        Some(input)
+                    };
+                    if packets {
+                        // Eight neighbouring rays of a row at a time.
+                        for y in y0..y1 {
+                            for xs in (x0..x1).step_by(LANES) {
+                                let inputs: [Option<RayInput>; LANES] = std::array::from_fn(|i| {
+                                    let x = xs + i as u32;
+                                    if x < x1 { input(x, y) } else { None }
+                                });
+                                let c = integrator.integrate_packet(field, &inputs, &mut samples);
+                                let n = (x1 - xs).min(LANES as u32) as usize;
+                                pixels.extend_from_slice(&c[..n]);
+                            }
+                        }
+                        if let Some(p) = progress {
+                            p(done.fetch_add(1, Ordering::Relaxed) + 1, tiles);
+                        }
+                        return (pixels, samples);
+                    }
                     for y in y0..y1 {
                         for x in x0..x1 {
                             let mut input = self.ray_input(x, y);

@@ -8,12 +8,14 @@
 //! the visible blocks (per frame). [`Pyramid`] and [`PyramidClass`] are the mean/min/max
 //! pyramids and their classification, for the lossy techniques of [DH92].
 
+mod cell_mask;
 mod dda;
 mod macrocell;
 mod occupancy;
 mod parc;
 mod pyramid;
 
+pub use cell_mask::CellMask;
 pub use dda::SkipIntervals;
 pub use macrocell::{Macrocells, BLOCK, SUB};
 pub use occupancy::{Occupancy, Visibility};

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::Macrocells;
+use super::{CellMask, Macrocells};
 use crate::transfer::Lut;
 
 /// One flag per macrocell: may anything in this block have non-zero opacity?
@@ -19,6 +19,9 @@ pub struct Occupancy {
     /// Per block, bit sx + 2·sy + 4·sz set when that sub-block is visible (see
     /// [`super::SUB`]); empty: no sub-block level (every sub-block of a visible block counts).
     pub masks: Vec<u8>,
+    /// The sub-block bits the integrators test eight samples at a time (see [`CellMask`]);
+    /// `None` until [`Occupancy::with_cell_mask`].
+    pub cell_mask: Option<CellMask>,
 }
 
 /// What makes a block worth sampling.
@@ -84,7 +87,14 @@ impl Occupancy {
             } else {
                 masks
             },
+            cell_mask: None,
         }
+    }
+
+    /// Adds the sub-block bits of [`CellMask`] for a grid of `dims` points.
+    pub fn with_cell_mask(mut self, dims: [usize; 3]) -> Occupancy {
+        self.cell_mask = Some(CellMask::build(&self, dims));
+        self
     }
 
     /// Adds the distance map of proximity clouds: a chessboard distance transform over the

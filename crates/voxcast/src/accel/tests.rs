@@ -226,6 +226,7 @@ fn the_distance_map_is_the_chebyshev_distance() {
         flags: flags.clone(),
         distances: Vec::new(),
         masks: Vec::new(),
+        cell_mask: None,
     }
     .with_distances();
     let at = |i: usize| [i % 7, (i / 7) % 5, i / 35];

@@ -7,14 +7,17 @@
 mod composite;
 mod isosurface;
 mod lossy;
+mod packet;
 mod projection;
 mod runs;
 mod shade8;
 
 pub use lossy::Lossy;
+pub use packet::LANES;
 
 use glam::{Vec3A, Vec4};
 
+use crate::accel::CellMask;
 use crate::interval::{IndexRay, Interval, IntervalIterator};
 use crate::sample::Field;
 use crate::scene::{Compositing, Mode, Refinement};
@@ -147,6 +150,11 @@ pub struct Integrator<'a> {
     pub roulette: Option<(f32, f32)>,
     /// The lossy pyramid techniques (presence, homogeneity, β), when any is on.
     pub lossy: Option<Lossy<'a>>,
+    /// Sub-block visibility under `lut`: the post-classified runs drop eight samples at a
+    /// time that lie in invisible sub-blocks (lossless); `None` without empty-space skipping.
+    pub cell_mask: Option<&'a CellMask>,
+    /// experiment
+    pub prefetch_ahead: Option<u32>,
 }
 
 /// A uniform number in [0, 1) from a ray's stream: splitmix64 of (seed, draw).

@@ -18,14 +18,58 @@ pub(super) struct Carry {
     pub colour: Vec4,
     /// T = Π (1 − αₛ) so far.
     pub transmittance: f32,
+    /// Samples of the run dropped unreconstructed by the cell mask (all in invisible
+    /// sub-blocks).
+    pub skipped: u32,
+}
+
+/// Compiles a run loop twice, portable and for AVX2, and picks one at run time. Under AVX2
+/// the eight-lane reconstruction and the cell mask inline into the loop instead of meeting
+/// it at calls (which pass the lanes through memory); the arithmetic is the same IEEE
+/// operations in the same order (nothing is contracted into fused multiply-adds), so the
+/// two builds composite bit-identical colours.
+macro_rules! dispatch {
+    ($(#[$doc:meta])* fn $name:ident / $avx2:ident / $body:ident ($($arg:ident: $ty:ty),*)) => {
+        $(#[$doc])*
+        #[allow(clippy::too_many_arguments)]
+        #[inline(always)]
+        pub(super) fn $name<F: Field>(&self, field: &F, $($arg: $ty),*) -> Option<u32> {
+            #[cfg(target_arch = "x86_64")]
+            if crate::sample::simd_enabled() {
+                // SAFETY: AVX2 was detected at run time.
+                return unsafe { self.$avx2(field, $($arg),*) };
+            }
+            self.$body(field, $($arg),*)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn $avx2<F: Field>(&self, field: &F, $($arg: $ty),*) -> Option<u32> {
+            self.$body(field, $($arg),*)
+        }
+    };
 }
 
 impl Integrator<'_> {
-    /// Composites segments `ks..ke` (all full) at `base + delta·k`, unshaded; returns the
-    /// segment at which the transmittance fell to `floor`, if it did.
+    dispatch! {
+        /// Composites segments `ks..ke` (all full) at `base + delta·k`, unshaded; returns the
+        /// segment at which the transmittance fell to `floor`, if it did.
+        fn plain_run / plain_run_avx2 / plain_run_body
+            (base: Vec3A, delta: Vec3A, ks: u32, ke: u32, carry: &mut Carry, floor: f32)
+    }
+
+    dispatch! {
+        /// As [`Integrator::plain_run`], with gradient-opacity modulation and shading (either
+        /// optional) of every visible sample, as `segment` does for a full segment.
+        fn lit_run / lit_run_avx2 / lit_run_body
+            (shader: Option<&RayShader>, base: Vec3A, delta: Vec3A, ks: u32, ke: u32,
+             carry: &mut Carry, floor: f32)
+    }
+
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(super) fn plain_run<F: Field>(
+    fn plain_run_body<F: Field>(
         &self,
         field: &F,
         base: Vec3A,
@@ -37,12 +81,22 @@ impl Integrator<'_> {
     ) -> Option<u32> {
         // Locals, not the caller's memory: the loop keeps them in registers.
         let (mut colour, mut transmittance) = (carry.colour, carry.transmittance);
+        let mut skipped = 0u32;
         let mut k = ks;
         let end = 'run: loop {
             if k >= ke {
                 break None;
             }
             let n = ((ke - k) as usize).min(8);
+            if self.cell_mask.is_some_and(|m| m.visible8(base, delta, k as f32, n) == 0) {
+                skipped += n as u32;
+                k += n as u32;
+                continue;
+            }
+            if let Some(ahead) = self.prefetch_ahead {
+                field.prefetch(base + delta * (k + ahead) as f32);
+                field.prefetch(base + delta * (k + ahead + 4) as f32);
+            }
             let index = self.lut.indices8(&field.values8(base, delta, k as f32, n));
             for (i, &e) in index.iter().enumerate().take(n) {
                 let c = self.lut.entry(e);
@@ -57,15 +111,14 @@ impl Integrator<'_> {
         *carry = Carry {
             colour,
             transmittance,
+            skipped,
         };
         end
     }
 
-    /// As [`Integrator::plain_run`], with gradient-opacity modulation and shading (either
-    /// optional) of every visible sample, as `segment` does for a full segment.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(super) fn lit_run<F: Field>(
+    fn lit_run_body<F: Field>(
         &self,
         field: &F,
         shader: Option<&RayShader>,
@@ -77,6 +130,7 @@ impl Integrator<'_> {
         floor: f32,
     ) -> Option<u32> {
         let (mut colour, mut transmittance) = (carry.colour, carry.transmittance);
+        let mut skipped = 0u32;
         // Shade the chunk's visible samples together where the CPU allows (see shade8).
         let vector = shader.filter(|s| shade8::available(s));
         let mut k = ks;
@@ -85,6 +139,11 @@ impl Integrator<'_> {
                 break None;
             }
             let n = ((ke - k) as usize).min(8);
+            if self.cell_mask.is_some_and(|m| m.visible8(base, delta, k as f32, n) == 0) {
+                skipped += n as u32;
+                k += n as u32;
+                continue;
+            }
             let index = self.lut.indices8(&field.values8(base, delta, k as f32, n));
             let mut cs = index.map(|e| self.lut.entry(e));
             if let Some(shader) = vector {
@@ -134,6 +193,7 @@ impl Integrator<'_> {
         *carry = Carry {
             colour,
             transmittance,
+            skipped,
         };
         end
     }

@@ -90,6 +90,35 @@ pub trait Field: Sync {
         out
     }
 
+    /// Does [`Field::values_lanes`] reconstruct eight positions in one vector pass here
+    /// (trilinear with AVX2)? Integrators that trace eight rays at once ask.
+    fn vector_lanes(&self) -> bool {
+        false
+    }
+
+    /// The values at eight positions (lane i of `p[a]` is coordinate a of position i), each
+    /// bit for bit `value` there. By default one at a time.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; a filter that answers `vector_lanes` may ask more of it.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn values_lanes(&self, p: [std::arch::x86_64::__m256; 3]) -> std::arch::x86_64::__m256 {
+        use std::arch::x86_64::*;
+        let mut axes = [[0.0f32; 8]; 3];
+        for (a, lanes) in axes.iter_mut().enumerate() {
+            _mm256_storeu_ps(lanes.as_mut_ptr(), p[a]);
+        }
+        let v: [f32; 8] =
+            std::array::from_fn(|i| self.value(Vec3A::new(axes[0][i], axes[1][i], axes[2][i])));
+        _mm256_loadu_ps(v.as_ptr())
+    }
+
+    /// Hints the cache that the value at `p` will be wanted soon (no effect by default).
+    #[inline(always)]
+    fn prefetch(&self, _p: Vec3A) {}
+
     /// The gradient ∇f at `p` by central differences of the reconstruction one voxel either
     /// side (eq. 10 up to its sign), per world unit: component a is divided by 2·spacing[a].
     /// For trilinear reconstruction this equals the trilinear interpolation of eq. 10 at the
@@ -162,6 +191,11 @@ pub fn clamp_fast(x: f32, lo: f32, hi: f32) -> f32 {
     {
         x.max(lo).min(hi)
     }
+}
+
+/// Eight-lane AVX2 code may run: the CPU has AVX2 and `VOXCAST_SIMD=off` is not set.
+pub(crate) fn simd_enabled() -> bool {
+    simd::detected() && simd::enabled()
 }
 
 /// The `limit` argument of [`cells`] for a grid of `dims`.

@@ -23,7 +23,7 @@ pub(crate) fn supported<T: Voxel>(len: usize) -> bool {
 }
 
 /// AVX2 present on this CPU (cached by the standard library after the first query).
-fn detected() -> bool {
+pub(super) fn detected() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         is_x86_feature_detected!("avx2")
@@ -36,7 +36,7 @@ fn detected() -> bool {
 
 /// `VOXCAST_SIMD=off` turns the vector path off (to time it against the scalar one in one
 /// binary); read once per process.
-fn enabled() -> bool {
+pub(super) fn enabled() -> bool {
     use std::sync::OnceLock;
     static ON: OnceLock<bool> = OnceLock::new();
     *ON.get_or_init(|| std::env::var_os("VOXCAST_SIMD").is_none_or(|v| v != "off"))
@@ -63,6 +63,7 @@ pub(crate) struct Grid<'a, T> {
 /// whose voxel count is `grid.data.len()`, and `limit` that grid's `cell_limit`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
+#[inline]
 pub(crate) unsafe fn trilinear8<T: Voxel>(
     grid: &Grid<'_, T>,
     base: Vec3A,
@@ -74,17 +75,37 @@ pub(crate) unsafe fn trilinear8<T: Voxel>(
         _mm256_set1_ps(k),
         _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
     );
+    // The scalar path's position, base + delta·k, per axis.
+    let at = |b: f32, d: f32| _mm256_add_ps(_mm256_set1_ps(b), _mm256_mul_ps(_mm256_set1_ps(d), lanes));
+    let v = trilinear_lanes(grid, [at(base.x, delta.x), at(base.y, delta.y), at(base.z, delta.z)]);
+    let mut out = [0.0f32; 8];
+    _mm256_storeu_ps(out.as_mut_ptr(), v);
+    out
+}
+
+/// Trilinear values at eight positions given per axis (lane i of `p[a]` is coordinate a of
+/// position i), each bit for bit [`super::Field::value`] there.
+///
+/// # Safety
+/// As [`trilinear8`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(crate) unsafe fn trilinear_lanes<T: Voxel>(
+    grid: &Grid<'_, T>,
+    p: [std::arch::x86_64::__m256; 3],
+) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
     let zero = _mm256_setzero_ps();
-    // One axis: position, clamp onto [0, limit] (max first, so NaN lands on 0), truncate.
-    let axis = |b: f32, d: f32, limit: f32| {
-        let p = _mm256_add_ps(_mm256_set1_ps(b), _mm256_mul_ps(_mm256_set1_ps(d), lanes));
+    // One axis: clamp onto [0, limit] (max first, so NaN lands on 0), truncate.
+    let axis = |p: __m256, limit: f32| {
         let q = _mm256_min_ps(_mm256_max_ps(p, zero), _mm256_set1_ps(limit));
         let i = _mm256_cvttps_epi32(q);
         (i, _mm256_sub_ps(q, _mm256_cvtepi32_ps(i)))
     };
-    let (ix, fx) = axis(base.x, delta.x, grid.limit.x);
-    let (iy, fy) = axis(base.y, delta.y, grid.limit.y);
-    let (iz, fz) = axis(base.z, delta.z, grid.limit.z);
+    let (ix, fx) = axis(p[0], grid.limit.x);
+    let (iy, fy) = axis(p[1], grid.limit.y);
+    let (iz, fz) = axis(p[2], grid.limit.z);
     let (sy, sz) = (grid.stride_y as i32, grid.stride_z as i32);
     let index = _mm256_add_epi32(
         ix,
@@ -182,10 +203,7 @@ pub(crate) unsafe fn trilinear8<T: Voxel>(
     let m3 = lerp(c[3], c[7], fz);
     let n0 = lerp(m0, m2, fy);
     let n1 = lerp(m1, m3, fy);
-    let v = lerp(n0, n1, fx);
-    let mut out = [0.0f32; 8];
-    _mm256_storeu_ps(out.as_mut_ptr(), v);
-    out
+    lerp(n0, n1, fx)
 }
 
 /// Central differences of an interior cell's eight corners along x, y and z, as (corners

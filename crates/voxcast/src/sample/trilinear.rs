@@ -148,6 +148,46 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
         }
     }
 
+    #[inline(always)]
+    fn prefetch(&self, p: Vec3A) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::*;
+            let (base, _) = self.locate(p);
+            let d = self.data.as_ptr();
+            // SAFETY: prefetches never fault; the offsets stay inside the grid (the cell's
+            // corner rows, as `corners` reads them).
+            unsafe {
+                let (sy, sz) = (self.stride_y, self.stride_z);
+                _mm_prefetch::<_MM_HINT_T0>(d.add(base) as *const i8);
+                _mm_prefetch::<_MM_HINT_T0>(d.add(base + sy) as *const i8);
+                _mm_prefetch::<_MM_HINT_T0>(d.add(base + sz) as *const i8);
+                _mm_prefetch::<_MM_HINT_T0>(d.add(base + sy + sz) as *const i8);
+            }
+        }
+    }
+
+    fn vector_lanes(&self) -> bool {
+        self.simd
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and `vector_lanes` must hold.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn values_lanes(&self, p: [std::arch::x86_64::__m256; 3]) -> std::arch::x86_64::__m256 {
+        let grid = super::simd::Grid {
+            data: self.data,
+            stride_y: self.stride_y,
+            stride_z: self.stride_z,
+            limit: self.limit,
+        };
+        // SAFETY: `vector_lanes` (`simd`) holds only where `supported` found AVX2 and this
+        // voxel type and length; the strides and limit are this grid's.
+        super::simd::trilinear_lanes(&grid, p)
+    }
+
     #[inline]
     fn values8(&self, base: Vec3A, delta: Vec3A, k: f32, n: usize) -> [f32; 8] {
         #[cfg(target_arch = "x86_64")]

@@ -106,6 +106,30 @@ impl Lut {
         unsafe { *self.table.get_unchecked(i.0 as usize) }
     }
 
+    /// The entries `lookup` reads for eight values in the lanes of `v`, as four lanes of
+    /// (Rα, Gα, Bα, α): [`Lut::indices8`]'s arithmetic, then gathers.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) unsafe fn lookup_lanes(
+        &self,
+        v: std::arch::x86_64::__m256,
+    ) -> [std::arch::x86_64::__m256; 4] {
+        use std::arch::x86_64::*;
+        let x = _mm256_mul_ps(_mm256_sub_ps(v, _mm256_set1_ps(self.lo)), _mm256_set1_ps(self.scale));
+        let x = _mm256_min_ps(_mm256_max_ps(x, _mm256_setzero_ps()), _mm256_set1_ps(self.last));
+        let i = _mm256_cvttps_epi32(_mm256_add_ps(x, _mm256_set1_ps(0.5)));
+        // Entry i's channel c is float 4i + c of the table.
+        let i = _mm256_slli_epi32::<2>(i);
+        let p = self.table.as_ptr() as *const f32;
+        // SAFETY: the clamp keeps every index in [0, len − 1], so 4i + 3 is inside the table.
+        let g = |c: i32| _mm256_i32gather_ps::<4>(p, _mm256_add_epi32(i, _mm256_set1_epi32(c)));
+        [g(0), g(1), g(2), g(3)]
+    }
+
     /// The entry `lookup(v)` reads (for range queries over the table).
     #[inline]
     pub fn index_of(&self, v: f32) -> usize {

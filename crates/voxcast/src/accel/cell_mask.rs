@@ -1,0 +1,150 @@
+//! The finest level of empty-space skipping: one bit per 4³ sub-block, tested eight samples
+//! at a time inside the stretches the DDA hands out.
+//!
+//! The DDA ([`super::SkipIntervals`]) pays per block it visits, so it walks the coarse grid
+//! and leaves the fine empty space to this map: before reconstructing a run of eight lattice
+//! samples, the integrator asks which of them lie in a sub-block whose bounds are visible
+//! under the transfer function. A sample in an invisible sub-block classifies to zero
+//! opacity and zero (opacity-weighted) colour, and compositing it is an exact no-op, so
+//! dropping a run of such samples changes no pixel. The map is 1 bit per 64 cells (32 KiB
+//! for a 256³ volume), small enough to stay in the first-level cache while a ray walks it.
+
+use glam::Vec3A;
+
+use super::{Occupancy, BLOCK, SUB};
+
+/// Visibility of every sub-block, one bit each, x fastest.
+#[derive(Clone, Debug)]
+pub struct CellMask {
+    /// Sub-blocks per axis (twice the blocks; the last may lie past the grid's cells).
+    pub subs: [u32; 3],
+    /// Bit `i & 31` of word `i >> 5` for sub-block `i = sx + subs[0]·(sy + subs[1]·sz)`.
+    pub bits: Vec<u32>,
+    /// The largest position per axis whose cell index is n − 2 (the reconstruction's clamp,
+    /// `cell_limit`), so a sample is looked up in the cell it is reconstructed from.
+    pub limit: Vec3A,
+    /// The eight-lane test may run (AVX2, not turned off, sub-block indices within i32).
+    vector: bool,
+}
+
+impl CellMask {
+    /// The sub-block bits of `occupancy` (a block without a sub-block level lends its flag
+    /// to all eight of its sub-blocks) for a grid of `dims` points.
+    pub fn build(occupancy: &Occupancy, dims: [usize; 3]) -> CellMask {
+        let blocks = occupancy.blocks;
+        let subs = blocks.map(|b| (b * (BLOCK / SUB)) as u32);
+        let count = subs.iter().map(|&s| s as usize).product::<usize>();
+        let mut bits = vec![0u32; count.div_ceil(32)];
+        for bk in 0..blocks[2] {
+            for bj in 0..blocks[1] {
+                for bi in 0..blocks[0] {
+                    if !occupancy.get(bi, bj, bk) {
+                        continue;
+                    }
+                    let mask = occupancy.mask(bi, bj, bk);
+                    for s in (0..8).filter(|s| mask >> s & 1 != 0) {
+                        let (sx, sy, sz) = (2 * bi + (s & 1), 2 * bj + (s >> 1 & 1), 2 * bk + (s >> 2));
+                        let i = sx + subs[0] as usize * (sy + subs[1] as usize * sz);
+                        bits[i >> 5] |= 1 << (i & 31);
+                    }
+                }
+            }
+        }
+        CellMask {
+            subs,
+            bits,
+            limit: crate::sample::cell_limit(dims),
+            vector: count < i32::MAX as usize && crate::sample::simd_enabled(),
+        }
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.bits.len() * 4
+    }
+
+    /// Is the sub-block of the cell holding position `p` visible?
+    #[inline(always)]
+    pub fn visible(&self, p: Vec3A) -> bool {
+        let ([i, j, k], _) = crate::sample::cells(p, self.limit);
+        let sub = |c: u32| (c as usize) / SUB;
+        let [nx, ny, _] = self.subs.map(|s| s as usize);
+        // `cells` clamps every index onto the grid, whose sub-blocks `subs` covers.
+        let index = sub(i) + nx * (sub(j) + ny * sub(k));
+        self.bits[index >> 5] >> (index & 31) & 1 != 0
+    }
+
+    /// Which of the lattice samples `base + delta·(k + i)`, i < n (n ≤ 8), may be visible:
+    /// bit i set for sample i. Positions are computed as the reconstruction computes them
+    /// (bit for bit), so each sample is judged by the cell it is reconstructed from.
+    #[inline(always)]
+    pub fn visible8(&self, base: Vec3A, delta: Vec3A, k: f32, n: usize) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        if self.vector {
+            // SAFETY: `vector` is set only where AVX2 was detected.
+            return unsafe { self.visible8_avx2(base, delta, k) } & ((1u32 << n) - 1);
+        }
+        (0..n)
+            .filter(|&i| self.visible(base + delta * (k + i as f32)))
+            .fold(0, |m, i| m | 1 << i)
+    }
+
+    /// [`CellMask::visible8`] for all eight lanes, with gathers.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn visible8_avx2(&self, base: Vec3A, delta: Vec3A, k: f32) -> u32 {
+        use std::arch::x86_64::*;
+        let lanes = _mm256_add_ps(
+            _mm256_set1_ps(k),
+            _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
+        );
+        // The reconstruction's position, base + delta·k, per axis.
+        let at = |b: f32, d: f32| {
+            _mm256_add_ps(_mm256_set1_ps(b), _mm256_mul_ps(_mm256_set1_ps(d), lanes))
+        };
+        self.lanes([at(base.x, delta.x), at(base.y, delta.y), at(base.z, delta.z)])
+    }
+
+    /// Which of eight positions (lane i of `p[a]` is coordinate a of position i) lie in a
+    /// visible sub-block: bit i set for position i.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, and `vector` must hold.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) unsafe fn lanes(&self, p: [std::arch::x86_64::__m256; 3]) -> u32 {
+        use std::arch::x86_64::*;
+        let zero = _mm256_setzero_ps();
+        // As the reconstruction: clamp (max first, so NaN lands on 0), truncate; then the
+        // sub-block of the cell.
+        let axis = |p: __m256, limit: f32| {
+            let q = _mm256_min_ps(_mm256_max_ps(p, zero), _mm256_set1_ps(limit));
+            _mm256_srli_epi32::<2>(_mm256_cvttps_epi32(q))
+        };
+        const _: () = assert!(SUB == 4, "visible8_avx2 shifts by log2(SUB) = 2");
+        let sx = axis(p[0], self.limit.x);
+        let sy = axis(p[1], self.limit.y);
+        let sz = axis(p[2], self.limit.z);
+        let index = _mm256_add_epi32(
+            sx,
+            _mm256_mullo_epi32(
+                _mm256_set1_epi32(self.subs[0] as i32),
+                _mm256_add_epi32(
+                    sy,
+                    _mm256_mullo_epi32(_mm256_set1_epi32(self.subs[1] as i32), sz),
+                ),
+            ),
+        );
+        // SAFETY: the clamp keeps every index inside the grid's sub-blocks, whose bits `bits`
+        // holds (`build` sized it from `subs`).
+        let words =
+            _mm256_i32gather_epi32::<4>(self.bits.as_ptr() as *const i32, _mm256_srli_epi32::<5>(index));
+        let bit = _mm256_srlv_epi32(words, _mm256_and_si256(index, _mm256_set1_epi32(31)));
+        _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32::<31>(bit))) as u32
+    }
+}

@@ -1,0 +1,176 @@
+//! Eight rays at once: post-classified front-to-back compositing with each ray in one lane
+//! of an AVX2 register (the packets of OSPRay's and Open VKL's vector paths).
+//!
+//! Along one ray, compositing is a chain — every sample waits for the transmittance the one
+//! before left — so a ray at a time runs at the latency of that chain however wide the
+//! reconstruction is. Across neighbouring rays there is no chain: the packet steps eight
+//! rays one sample each, and their reconstructions, table lookups and compositing are each
+//! one vector operation. Each lane does exactly the scalar loop's operations in its order
+//! (the position `base + delta·k`, the trilinear lerps, the nearest table entry,
+//! `C += c·T; T ·= 1 − α`, termination after the sample that crosses the threshold), so a
+//! ray's colour is bit-identical to the one-ray loop's. Neighbouring rays also read
+//! neighbouring voxels, so the packet's gathers share cache lines.
+//!
+//! Empty space: a step at which no live lane lies in a visible sub-block ([`CellMask`]) is
+//! not reconstructed; the lanes' samples there classify to nothing, so dropping them moves
+//! no pixel.
+
+use glam::Vec4;
+
+use super::{Integrator, Lattice, RayInput};
+use crate::accel::CellMask;
+use crate::sample::Field;
+use crate::scene::{Compositing, Mode};
+use crate::transfer::Classification;
+
+/// Rays per packet.
+pub const LANES: usize = 8;
+
+impl Integrator<'_> {
+    /// May this frame's rays be traced eight at a time with `field`? Post-classified
+    /// front-to-back compositing without shading, gradient opacity, Russian roulette or the
+    /// lossy techniques, on a CPU with AVX2, with a filter that reconstructs eight positions
+    /// at once.
+    pub fn packets<F: Field>(&self, field: &F) -> bool {
+        self.mode == Mode::Composite
+            && self.compositing == Compositing::FrontToBack
+            && self.classification == Classification::Post
+            && self.roulette.is_none()
+            && self.lossy.is_none()
+            && self.shader.is_none()
+            && self.gradient_opacity.is_none()
+            && field.vector_lanes()
+            && crate::sample::simd_enabled()
+    }
+
+    /// Integrates up to eight rays (`None`: no ray in that lane) as
+    /// [`Integrator::integrate`] would one by one, through the whole of each one's span
+    /// (skipping by the cell mask, not by intervals); returns their opacity-weighted colours
+    /// and adds the samples taken. Only where [`Integrator::packets`] holds.
+    pub fn integrate_packet<F: Field>(
+        &self,
+        field: &F,
+        inputs: &[Option<RayInput>; LANES],
+        samples: &mut u64,
+    ) -> [Vec4; LANES] {
+        assert!(self.packets(field), "integrate_packet outside `packets`");
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `packets` found AVX2 and a field whose `values_lanes` runs on it.
+            unsafe { self.packet_avx2(field, inputs, samples) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            unreachable!("packets need AVX2")
+        }
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and `field.vector_lanes()` must hold.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn packet_avx2<F: Field>(
+        &self,
+        field: &F,
+        inputs: &[Option<RayInput>; LANES],
+        samples: &mut u64,
+    ) -> [Vec4; LANES] {
+        use std::arch::x86_64::*;
+        let step = self.step;
+        // Per lane: the lattice, the first full segment and the end of the full ones, and
+        // the full segments' positions base + delta·k, exactly as `composite` sets them up.
+        let mut lattices = [None::<Lattice>; LANES];
+        let (mut first, mut end) = ([0.0f32; LANES], [0.0f32; LANES]);
+        let mut base = [[0.0f32; LANES]; 3];
+        let mut delta = [[0.0f32; LANES]; 3];
+        for (i, input) in inputs.iter().enumerate() {
+            let Some(input) = input else { continue };
+            let lattice = Lattice::new(input.length, step, input.offset);
+            let range = lattice.segments(input.span);
+            (first[i], end[i]) = (range.start as f32, range.end.min(lattice.full) as f32);
+            let b = input.ray.at(lattice.offset * step);
+            let d = input.ray.direction * step;
+            for a in 0..3 {
+                (base[a][i], delta[a][i]) = (b[a], d[a]);
+            }
+            lattices[i] = Some(lattice);
+        }
+        let ld = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
+        let (bx, by, bz) = (ld(&base[0]), ld(&base[1]), ld(&base[2]));
+        let (dx, dy, dz) = (ld(&delta[0]), ld(&delta[1]), ld(&delta[2]));
+        let end = ld(&end);
+        // Segment indices stay exact in f32 (a lattice holds under 2^24 segments).
+        let mut k = ld(&first);
+        let one = _mm256_set1_ps(1.0);
+        let floor = _mm256_set1_ps(1.0 - self.termination);
+        let mut live = _mm256_cmp_ps::<_CMP_LT_OQ>(k, end);
+        let mut stopped = _mm256_setzero_ps();
+        let mut transmittance = one;
+        let mut colour = [_mm256_setzero_ps(); 4];
+        let mut taken = 0u64;
+        let mask: Option<&CellMask> = self.cell_mask;
+        loop {
+            let lanes = _mm256_movemask_ps(live) as u32;
+            if lanes == 0 {
+                break;
+            }
+            let p = [
+                _mm256_add_ps(bx, _mm256_mul_ps(dx, k)),
+                _mm256_add_ps(by, _mm256_mul_ps(dy, k)),
+                _mm256_add_ps(bz, _mm256_mul_ps(dz, k)),
+            ];
+            if mask.is_none_or(|m| m.lanes(p) & lanes != 0) {
+                taken += lanes.count_ones() as u64;
+                let v = field.values_lanes(p);
+                let c = self.lut.lookup_lanes(v);
+                // Lanes past their ray composite nothing: a zero colour and opacity leave
+                // C and T exactly as they are.
+                let c = c.map(|ch| _mm256_and_ps(ch, live));
+                for (sum, ch) in colour.iter_mut().zip(c) {
+                    *sum = _mm256_add_ps(*sum, _mm256_mul_ps(ch, transmittance));
+                }
+                transmittance = _mm256_mul_ps(transmittance, _mm256_sub_ps(one, c[3]));
+                // Early termination after the sample that reaches the threshold.
+                let done = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(transmittance, floor), live);
+                stopped = _mm256_or_ps(stopped, done);
+                live = _mm256_andnot_ps(done, live);
+            }
+            k = _mm256_add_ps(k, one);
+            live = _mm256_and_ps(live, _mm256_cmp_ps::<_CMP_LT_OQ>(k, end));
+        }
+        *samples += taken;
+        let mut out = [[0.0f32; LANES]; 4];
+        for (o, ch) in out.iter_mut().zip(colour) {
+            _mm256_storeu_ps(o.as_mut_ptr(), ch);
+        }
+        let mut t = [0.0f32; LANES];
+        _mm256_storeu_ps(t.as_mut_ptr(), transmittance);
+        let stopped = _mm256_movemask_ps(stopped) as u32;
+        std::array::from_fn(|i| {
+            let mut c = Vec4::new(out[0][i], out[1][i], out[2][i], out[3][i]);
+            let (Some(input), Some(lattice)) = (&inputs[i], &lattices[i]) else {
+                return Vec4::ZERO;
+            };
+            // The shortened last segment, off the step lattice: one scalar sample, as the
+            // one-ray loop takes it.
+            let range = lattice.segments(input.span);
+            if stopped >> i & 1 == 0 && range.end > lattice.full {
+                let (t_last, len) = lattice.sample(lattice.full);
+                let mut cache = (f32::NAN, 0.0);
+                let s = self.segment(
+                    field,
+                    input,
+                    None,
+                    lattice,
+                    t_last,
+                    len,
+                    input.ray.at(t_last),
+                    &mut cache,
+                );
+                c += s * t[i];
+                *samples += 1;
+            }
+            c
+        })
+    }
+}
