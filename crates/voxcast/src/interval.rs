@@ -45,6 +45,14 @@ pub trait IntervalIterator: Sync {
         span: Interval,
         visit: V,
     ) -> ControlFlow<()>;
+
+    /// The part of `span` from the start of the first stretch [`IntervalIterator::walk`]
+    /// hands out to the end of the last (`None` when there is none): what a ray traced
+    /// without the stretches (in a packet) must still sample. By default all of `span`.
+    fn bounds(&self, ray: &IndexRay, span: Interval) -> Option<Interval> {
+        let _ = ray;
+        Some(span)
+    }
 }
 
 /// No skipping: the whole ray inside the volume is one stretch.

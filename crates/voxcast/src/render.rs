@@ -95,6 +95,8 @@ pub struct Renderer {
     /// Mean/min/max pyramids (per volume) and their classification (per transfer function),
     /// for the lossy techniques.
     pyramid: Option<(Pyramid, PyramidClass)>,
+    /// Trace eight rays at once where the integrator can (see [`Renderer::set_packets`]).
+    packets: bool,
     pool: rayon::ThreadPool,
 }
 
@@ -148,6 +150,7 @@ impl Renderer {
             skipping: None,
             parc: None,
             pyramid: None,
+            packets: packets_enabled(),
             pool,
         };
         renderer.skipping = renderer.build_skipping();
@@ -301,6 +304,19 @@ impl Renderer {
         Ok(())
     }
 
+    /// Traces eight neighbouring rays at once where the frame allows it (on by default,
+    /// unless `VOXCAST_PACKETS=off`); off, every ray goes through the one-ray integrator.
+    /// The images are bit-identical either way: this is for timing one against the other.
+    pub fn set_packets(&mut self, on: bool) {
+        self.packets = on;
+    }
+
+    /// Will frames trace eight rays at once? (Packets are on, the CPU has AVX2, and the
+    /// scene is one the packet integrator covers: see `Integrator::packets`.)
+    pub fn packets_active(&self) -> bool {
+        self.packets && with_field!(self, |field| self.integrator().packets(field))
+    }
+
     /// Bytes held beyond the volume itself: the sum of [`Renderer::memory`].
     pub fn extra_bytes(&self) -> usize {
         self.memory().iter().map(|m| m.1).sum()
@@ -388,7 +404,7 @@ impl Renderer {
         let bounds = self.depth_bounds();
         let bounds = bounds.as_ref();
         match &self.skipping {
-            Some((_, occupancy)) if self.scene.render.acceleration.ess && std::env::var_os("VOXCAST_NODDA").is_none() => {
+            Some((_, occupancy)) if self.scene.render.acceleration.ess => {
                 let skip = SkipIntervals {
                     occupancy,
                     margin: self.integrator().step,
@@ -508,9 +524,8 @@ impl Renderer {
                     r.roulette_survival as f32,
                 )
             }),
-            prefetch_ahead: std::env::var("VOXCAST_PF").ok().and_then(|v| v.parse().ok()),
             cell_mask: match &self.skipping {
-                Some((_, o)) if r.acceleration.ess && std::env::var_os("VOXCAST_NOMASK").is_none() => o.cell_mask.as_ref(),
+                Some((_, o)) if r.acceleration.ess => o.cell_mask.as_ref(),
                 _ => None,
             },
             lossy: self.pyramid.as_ref().map(|(pyramid, class)| {
@@ -545,7 +560,7 @@ impl Renderer {
         let tiles_x = w.div_ceil(TILE);
         let tiles = (tiles_x * h.div_ceil(TILE)) as usize;
         let integrator = self.integrator();
-        let packets = integrator.packets(field) && std::env::var_os("VOXCAST_NOPACKET").is_none();
+        let packets = self.packets && integrator.packets(field);
         let done = AtomicUsize::new(0);
         let rendered: Vec<(Vec<Vec4>, u64)> = self.pool.install(|| {
             (0..tiles)
@@ -567,12 +582,23 @@ impl Renderer {
                         Some(input)
                     };
                     if packets {
-                        // Eight neighbouring rays of a row at a time.
+                        // Eight neighbouring rays of a row at a time, each clipped to the
+                        // stretch from its first to its last occupied block (the cell mask
+                        // skips the empty space between).
+                        let clipped = |x: u32, y: u32| {
+                            let mut input = input(x, y)?;
+                            input.span = intervals.bounds(&input.ray, input.span)?;
+                            Some(input)
+                        };
                         for y in y0..y1 {
                             for xs in (x0..x1).step_by(LANES) {
                                 let inputs: [Option<RayInput>; LANES] = std::array::from_fn(|i| {
                                     let x = xs + i as u32;
-                                    if x < x1 { input(x, y) } else { None }
+                                    if x < x1 {
+                                        clipped(x, y)
+                                    } else {
+                                        None
+                                    }
                                 });
                                 let c = integrator.integrate_packet(field, &inputs, &mut samples);
                                 let n = (x1 - xs).min(LANES as u32) as usize;
@@ -586,15 +612,7 @@ impl Renderer {
                     }
                     for y in y0..y1 {
                         for x in x0..x1 {
-                            let mut input = self.ray_input(x, y);
-                            if let (Some(input), Some(b)) = (&mut input, bounds) {
-                                input.span = b.span(x, y, input.length);
-                                if !(input.span.t0 < input.span.t1) {
-                                    pixels.push(Vec4::ZERO);
-                                    continue;
-                                }
-                            }
-                            let c = match input {
+                            let c = match input(x, y) {
                                 Some(input) => integrator.integrate(
                                     field,
                                     intervals,
@@ -695,6 +713,13 @@ fn place_camera(scene: &Scene, volume: &Volume) -> Result<Camera> {
         im.width,
         im.height,
     )
+}
+
+/// Packets unless `VOXCAST_PACKETS=off` (read once per process).
+fn packets_enabled() -> bool {
+    use std::sync::OnceLock;
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("VOXCAST_PACKETS").is_none_or(|v| v != "off"))
 }
 
 /// A per-pixel sample offset in [0, 1), fixed by (seed, x, y): splitmix64 of the three.

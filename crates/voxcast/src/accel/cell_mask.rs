@@ -43,7 +43,8 @@ impl CellMask {
                     }
                     let mask = occupancy.mask(bi, bj, bk);
                     for s in (0..8).filter(|s| mask >> s & 1 != 0) {
-                        let (sx, sy, sz) = (2 * bi + (s & 1), 2 * bj + (s >> 1 & 1), 2 * bk + (s >> 2));
+                        let (sx, sy, sz) =
+                            (2 * bi + (s & 1), 2 * bj + (s >> 1 & 1), 2 * bk + (s >> 2));
                         let i = sx + subs[0] as usize * (sy + subs[1] as usize * sz);
                         bits[i >> 5] |= 1 << (i & 31);
                     }
@@ -106,7 +107,11 @@ impl CellMask {
         let at = |b: f32, d: f32| {
             _mm256_add_ps(_mm256_set1_ps(b), _mm256_mul_ps(_mm256_set1_ps(d), lanes))
         };
-        self.lanes([at(base.x, delta.x), at(base.y, delta.y), at(base.z, delta.z)])
+        self.lanes([
+            at(base.x, delta.x),
+            at(base.y, delta.y),
+            at(base.z, delta.z),
+        ])
     }
 
     /// Which of eight positions (lane i of `p[a]` is coordinate a of position i) lie in a
@@ -142,8 +147,10 @@ impl CellMask {
         );
         // SAFETY: the clamp keeps every index inside the grid's sub-blocks, whose bits `bits`
         // holds (`build` sized it from `subs`).
-        let words =
-            _mm256_i32gather_epi32::<4>(self.bits.as_ptr() as *const i32, _mm256_srli_epi32::<5>(index));
+        let words = _mm256_i32gather_epi32::<4>(
+            self.bits.as_ptr() as *const i32,
+            _mm256_srli_epi32::<5>(index),
+        );
         let bit = _mm256_srlv_epi32(words, _mm256_and_si256(index, _mm256_set1_epi32(31)));
         _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32::<31>(bit))) as u32
     }

@@ -77,10 +77,58 @@ impl Walker {
 }
 
 impl IntervalIterator for SkipIntervals<'_> {
+    /// The first stretch's start from a walk forward, the last one's end from a walk back
+    /// from the exit: each stops at the first visible block it meets (with proximity clouds,
+    /// in a few steps through empty space), so the occupied middle is never walked. The
+    /// reversed walk rounds its block faces differently from the forward one by a few ulps,
+    /// far inside the one-step margin every stretch carries.
+    fn bounds(&self, ray: &IndexRay, span: Interval) -> Option<Interval> {
+        let first = |ray: &IndexRay, span: Interval| {
+            let mut t0 = None;
+            let _ = self.runs(ray, span, true, |iv| {
+                t0 = Some(iv.t0);
+                ControlFlow::Break(())
+            });
+            t0
+        };
+        let t0 = first(ray, span)?;
+        let back = IndexRay {
+            origin: ray.at(span.t1),
+            direction: -ray.direction,
+        };
+        let length = span.t1 - span.t0;
+        let t1 = first(
+            &back,
+            Interval {
+                t0: 0.0,
+                t1: length,
+            },
+        )
+        .map_or(span.t1, |t| span.t1 - t)
+        .min(span.t1);
+        (t0 < t1).then_some(Interval { t0, t1 })
+    }
+
     fn walk<V: FnMut(Interval) -> ControlFlow<()>>(
         &self,
         ray: &IndexRay,
         span: Interval,
+        visit: V,
+    ) -> ControlFlow<()> {
+        self.runs(ray, span, false, visit)
+    }
+}
+
+impl SkipIntervals<'_> {
+    /// The walk: hands `visit` each occupied stretch, widened and merged; with `first_only`,
+    /// only the first one's start (the stretch `[start, start]`) as soon as the walk meets
+    /// it, and stops.
+    #[inline]
+    fn runs<V: FnMut(Interval) -> ControlFlow<()>>(
+        &self,
+        ray: &IndexRay,
+        span: Interval,
+        first_only: bool,
         mut visit: V,
     ) -> ControlFlow<()> {
         let blocks = self.occupancy.blocks;
@@ -91,6 +139,9 @@ impl IntervalIterator for SkipIntervals<'_> {
                 t0: (iv.t0 - margin).max(span.t0),
                 t1: (iv.t1 + margin).min(span.t1),
             };
+            if first_only {
+                return visit(iv);
+            }
             match pending {
                 Some(p) if iv.t0 <= p.t1 => {
                     p.t1 = p.t1.max(iv.t1);
@@ -109,6 +160,9 @@ impl IntervalIterator for SkipIntervals<'_> {
         let mut mark =
             |visible: bool, t: f32, run: &mut Option<f32>, pending: &mut Option<Interval>| {
                 match (visible, *run) {
+                    (true, None) if first_only => {
+                        return emit(Interval { t0: t, t1: t }, pending);
+                    }
                     (true, None) => *run = Some(t),
                     (false, Some(start)) => {
                         *run = None;

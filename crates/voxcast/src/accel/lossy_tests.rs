@@ -17,11 +17,15 @@ fn load(text: &str) -> Scene {
     s
 }
 
+/// A renderer tracing one ray at a time: the lossy techniques run only there, and the tests
+/// compare sample counts with their lossless twins (packets count samples differently).
 fn renderer(s: &Scene, accel: Acceleration) -> Renderer {
     let mut s = s.clone();
     s.render.acceleration = accel;
     let volume = s.load_volume(&|_| unreachable!()).unwrap();
-    Renderer::new(&s, Arc::new(volume), 2).unwrap()
+    let mut r = Renderer::new(&s, Arc::new(volume), 2).unwrap();
+    r.set_packets(false);
+    r
 }
 
 fn render(s: &Scene, accel: Acceleration) -> crate::render::Frame {

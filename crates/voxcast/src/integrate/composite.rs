@@ -131,13 +131,10 @@ impl Integrator<'_> {
                     let range = lattice.segments(iv);
                     let full_end = range.end.min(lattice.full);
                     let mut kf = range.start as f32;
-                    // Samples of the run the cell mask dropped unreconstructed.
-                    let mut dropped = 0u64;
                     if fast {
                         let mut carry = Carry {
                             colour,
                             transmittance,
-                            skipped: 0,
                         };
                         let (ks, ke) = (range.start, full_end);
                         let end = if plain {
@@ -147,9 +144,8 @@ impl Integrator<'_> {
                             self.lit_run(field, s, base, delta, ks, ke, &mut carry, floor)
                         };
                         (colour, transmittance) = (carry.colour, carry.transmittance);
-                        dropped = carry.skipped as u64;
                         if let Some(k) = end {
-                            *samples += (k - range.start + 1) as u64 - dropped;
+                            *samples += (k - range.start + 1) as u64;
                             return ControlFlow::Break(());
                         }
                     }
@@ -188,7 +184,7 @@ impl Integrator<'_> {
                         colour += c * transmittance;
                         transmittance *= 1.0 - c.w;
                     }
-                    *samples += range.len() as u64 - dropped;
+                    *samples += range.len() as u64;
                     if transmittance <= floor {
                         ControlFlow::Break(())
                     } else {

@@ -153,8 +153,6 @@ pub struct Integrator<'a> {
     /// Sub-block visibility under `lut`: the post-classified runs drop eight samples at a
     /// time that lie in invisible sub-blocks (lossless); `None` without empty-space skipping.
     pub cell_mask: Option<&'a CellMask>,
-    /// experiment
-    pub prefetch_ahead: Option<u32>,
 }
 
 /// A uniform number in [0, 1) from a ray's stream: splitmix64 of (seed, draw).

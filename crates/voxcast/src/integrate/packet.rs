@@ -28,8 +28,8 @@ pub const LANES: usize = 8;
 
 impl Integrator<'_> {
     /// May this frame's rays be traced eight at a time with `field`? Post-classified
-    /// front-to-back compositing without shading, gradient opacity, Russian roulette or the
-    /// lossy techniques, on a CPU with AVX2, with a filter that reconstructs eight positions
+    /// front-to-back compositing, shaded (with an integral shininess) or not, without
+    /// gradient opacity, Russian roulette or the lossy techniques, on a CPU with AVX2, with a filter that reconstructs eight positions
     /// at once.
     pub fn packets<F: Field>(&self, field: &F) -> bool {
         self.mode == Mode::Composite
@@ -37,8 +37,11 @@ impl Integrator<'_> {
             && self.classification == Classification::Post
             && self.roulette.is_none()
             && self.lossy.is_none()
-            && self.shader.is_none()
             && self.gradient_opacity.is_none()
+            // Shading through the vector Blinn-Phong, which takes integral exponents only.
+            && self
+                .shader
+                .is_none_or(|s| s.along(glam::Vec3A::Z).integral_shininess().is_some())
             && field.vector_lanes()
             && crate::sample::simd_enabled()
     }
@@ -95,6 +98,11 @@ impl Integrator<'_> {
             }
             lattices[i] = Some(lattice);
         }
+        // Each ray's shading set-up (its view direction), lane by lane.
+        let rays = self
+            .shader
+            .map(|s| inputs.map(|input| s.along(input.map_or(glam::Vec3A::Z, |i| i.view))));
+        let shading = rays.as_ref().map(|r| super::shade8::Lanes::gather(r));
         let ld = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
         let (bx, by, bz) = (ld(&base[0]), ld(&base[1]), ld(&base[2]));
         let (dx, dy, dz) = (ld(&delta[0]), ld(&delta[1]), ld(&delta[2]));
@@ -125,7 +133,18 @@ impl Integrator<'_> {
                 let c = self.lut.lookup_lanes(v);
                 // Lanes past their ray composite nothing: a zero colour and opacity leave
                 // C and T exactly as they are.
-                let c = c.map(|ch| _mm256_and_ps(ch, live));
+                let mut c = c.map(|ch| _mm256_and_ps(ch, live));
+                if let Some(shading) = &shading {
+                    // Only visible samples pay for a gradient; the others keep a zero one,
+                    // which leaves them as they are.
+                    let visible = _mm256_cmp_ps::<_CMP_GT_OQ>(c[3], _mm256_setzero_ps());
+                    let visible = _mm256_movemask_ps(visible) as u32;
+                    if visible != 0 {
+                        let g = field.gradient_lanes(p, visible, self.inv_two_spacing);
+                        let [r, g, b] = shading.shade(c, g, self.min_gradient);
+                        (c[0], c[1], c[2]) = (r, g, b);
+                    }
+                }
                 for (sum, ch) in colour.iter_mut().zip(c) {
                     *sum = _mm256_add_ps(*sum, _mm256_mul_ps(ch, transmittance));
                 }
@@ -157,10 +176,11 @@ impl Integrator<'_> {
             if stopped >> i & 1 == 0 && range.end > lattice.full {
                 let (t_last, len) = lattice.sample(lattice.full);
                 let mut cache = (f32::NAN, 0.0);
+                let shader = rays.as_ref().map(|r| &r[i]);
                 let s = self.segment(
                     field,
                     input,
-                    None,
+                    shader,
                     lattice,
                     t_last,
                     len,

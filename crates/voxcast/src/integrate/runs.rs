@@ -18,9 +18,6 @@ pub(super) struct Carry {
     pub colour: Vec4,
     /// T = Π (1 − αₛ) so far.
     pub transmittance: f32,
-    /// Samples of the run dropped unreconstructed by the cell mask (all in invisible
-    /// sub-blocks).
-    pub skipped: u32,
 }
 
 /// Compiles a run loop twice, portable and for AVX2, and picks one at run time. Under AVX2
@@ -81,22 +78,12 @@ impl Integrator<'_> {
     ) -> Option<u32> {
         // Locals, not the caller's memory: the loop keeps them in registers.
         let (mut colour, mut transmittance) = (carry.colour, carry.transmittance);
-        let mut skipped = 0u32;
         let mut k = ks;
         let end = 'run: loop {
             if k >= ke {
                 break None;
             }
             let n = ((ke - k) as usize).min(8);
-            if self.cell_mask.is_some_and(|m| m.visible8(base, delta, k as f32, n) == 0) {
-                skipped += n as u32;
-                k += n as u32;
-                continue;
-            }
-            if let Some(ahead) = self.prefetch_ahead {
-                field.prefetch(base + delta * (k + ahead) as f32);
-                field.prefetch(base + delta * (k + ahead + 4) as f32);
-            }
             let index = self.lut.indices8(&field.values8(base, delta, k as f32, n));
             for (i, &e) in index.iter().enumerate().take(n) {
                 let c = self.lut.entry(e);
@@ -111,7 +98,6 @@ impl Integrator<'_> {
         *carry = Carry {
             colour,
             transmittance,
-            skipped,
         };
         end
     }
@@ -130,7 +116,6 @@ impl Integrator<'_> {
         floor: f32,
     ) -> Option<u32> {
         let (mut colour, mut transmittance) = (carry.colour, carry.transmittance);
-        let mut skipped = 0u32;
         // Shade the chunk's visible samples together where the CPU allows (see shade8).
         let vector = shader.filter(|s| shade8::available(s));
         let mut k = ks;
@@ -139,11 +124,6 @@ impl Integrator<'_> {
                 break None;
             }
             let n = ((ke - k) as usize).min(8);
-            if self.cell_mask.is_some_and(|m| m.visible8(base, delta, k as f32, n) == 0) {
-                skipped += n as u32;
-                k += n as u32;
-                continue;
-            }
             let index = self.lut.indices8(&field.values8(base, delta, k as f32, n));
             let mut cs = index.map(|e| self.lut.entry(e));
             if let Some(shader) = vector {
@@ -193,7 +173,6 @@ impl Integrator<'_> {
         *carry = Carry {
             colour,
             transmittance,
-            skipped,
         };
         end
     }

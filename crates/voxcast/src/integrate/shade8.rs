@@ -2,7 +2,7 @@
 //! operations as [`RayShader::shade`] lane by lane, in its order and with no fused
 //! multiply-add, so the colours are bit-identical to shading the samples one by one.
 
-use glam::{Vec3A, Vec4};
+use glam::Vec4;
 
 use crate::shade::RayShader;
 
@@ -42,11 +42,7 @@ pub(super) unsafe fn shade8(
     min_gradient: f32,
 ) {
     use std::arch::x86_64::*;
-    let (to_eye, light, half) = shader.vectors();
-    let s = shader.coefficients();
-    let exponent = shader.integral_shininess().unwrap_or(1);
     let ld = |a: &[f32; 8]| _mm256_loadu_ps(a.as_ptr());
-    let (gx, gy, gz) = (ld(&g[0]), ld(&g[1]), ld(&g[2]));
     // Colour channels, lane per sample.
     let mut ch = [[0.0f32; 8]; 4];
     for (i, ci) in c.iter().enumerate() {
@@ -54,64 +50,155 @@ pub(super) unsafe fn shade8(
             ch[a][i] = v;
         }
     }
-    let (r, gr, b, alpha) = (ld(&ch[0]), ld(&ch[1]), ld(&ch[2]), ld(&ch[3]));
-    let zero = _mm256_setzero_ps();
-    let splat = _mm256_set1_ps;
-    // (x·x' + y·y') + z·z', glam's order.
-    let dot = |x: __m256, y: __m256, z: __m256, v: Vec3A| {
-        _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(x, splat(v.x)), _mm256_mul_ps(y, splat(v.y))),
-            _mm256_mul_ps(z, splat(v.z)),
-        )
-    };
-    let len_sq = _mm256_add_ps(
-        _mm256_add_ps(_mm256_mul_ps(gx, gx), _mm256_mul_ps(gy, gy)),
-        _mm256_mul_ps(gz, gz),
+    let lanes = Lanes::splat(shader);
+    let rgb = lanes.shade(
+        [ld(&ch[0]), ld(&ch[1]), ld(&ch[2]), ld(&ch[3])],
+        [ld(&g[0]), ld(&g[1]), ld(&g[2])],
+        min_gradient,
     );
-    let lit = _mm256_cmp_ps::<_CMP_GT_OQ>(len_sq, splat(min_gradient * min_gradient));
-    // n = g · −(1/√|g|²)
-    let scale = _mm256_xor_ps(
-        _mm256_div_ps(splat(1.0), _mm256_sqrt_ps(len_sq)),
-        splat(-0.0),
-    );
-    let (nx, ny, nz) = (
-        _mm256_mul_ps(gx, scale),
-        _mm256_mul_ps(gy, scale),
-        _mm256_mul_ps(gz, scale),
-    );
-    // Two-sided: negate the products where n faces away from the eye.
-    let flip = _mm256_and_ps(
-        _mm256_cmp_ps::<_CMP_LT_OQ>(dot(nx, ny, nz, to_eye), zero),
-        splat(-0.0),
-    );
-    let n_dot_l = _mm256_max_ps(_mm256_xor_ps(dot(nx, ny, nz, light), flip), zero);
-    let spec = if s.specular > 0.0 {
-        let mut x = _mm256_max_ps(_mm256_xor_ps(dot(nx, ny, nz, half), flip), zero);
-        let (mut p, mut e) = (splat(1.0), exponent);
-        while e > 0 {
-            if e & 1 == 1 {
-                p = _mm256_mul_ps(p, x);
-            }
-            x = _mm256_mul_ps(x, x);
-            e >>= 1;
-        }
-        let on = _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_l, zero);
-        _mm256_and_ps(_mm256_mul_ps(splat(s.specular), p), on)
-    } else {
-        zero
-    };
-    let k = _mm256_add_ps(splat(s.ambient), _mm256_mul_ps(splat(s.diffuse), n_dot_l));
-    let sa = _mm256_mul_ps(spec, alpha);
-    let channel = |v: __m256| {
-        let shaded = _mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(v, k), sa), alpha);
-        _mm256_blendv_ps(v, shaded, lit)
-    };
-    let st = |a: &mut [f32; 8], v: __m256| _mm256_storeu_ps(a.as_mut_ptr(), v);
-    st(&mut ch[0], channel(r));
-    st(&mut ch[1], channel(gr));
-    st(&mut ch[2], channel(b));
+    for (a, v) in rgb.into_iter().enumerate() {
+        _mm256_storeu_ps(ch[a].as_mut_ptr(), v);
+    }
     for (i, ci) in c.iter_mut().enumerate() {
         *ci = Vec4::new(ch[0][i], ch[1][i], ch[2][i], ci.w);
+    }
+}
+
+/// Eight rays' shading set-ups side by side: lane i of each vector is ray i's (the eight
+/// samples of one ray share one set-up, splat across the lanes).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(super) struct Lanes<'a> {
+    /// The coefficients and shininess (the same for every ray of a frame).
+    shader: &'a RayShader,
+    to_eye: [std::arch::x86_64::__m256; 3],
+    light: [std::arch::x86_64::__m256; 3],
+    half: [std::arch::x86_64::__m256; 3],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<'a> Lanes<'a> {
+    /// One ray's set-up in every lane.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(super) unsafe fn splat(shader: &'a RayShader) -> Lanes<'a> {
+        use std::arch::x86_64::*;
+        let (to_eye, light, half) = shader.vectors();
+        let v = |v: glam::Vec3A| {
+            [
+                _mm256_set1_ps(v.x),
+                _mm256_set1_ps(v.y),
+                _mm256_set1_ps(v.z),
+            ]
+        };
+        Lanes {
+            shader,
+            to_eye: v(to_eye),
+            light: v(light),
+            half: v(half),
+        }
+    }
+
+    /// Ray i's set-up in lane i (`rays[i]`; every one from the same [`crate::shade::Shader`],
+    /// so `rays[0]`'s coefficients hold for all).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(super) unsafe fn gather(rays: &'a [RayShader; 8]) -> Lanes<'a> {
+        use std::arch::x86_64::*;
+        let mut v = [[[0.0f32; 8]; 3]; 3];
+        for (i, ray) in rays.iter().enumerate() {
+            let (to_eye, light, half) = ray.vectors();
+            for (which, u) in [to_eye, light, half].into_iter().enumerate() {
+                for a in 0..3 {
+                    v[which][a][i] = u[a];
+                }
+            }
+        }
+        let ld = |a: &[[f32; 8]; 3]| [0, 1, 2].map(|i| _mm256_loadu_ps(a[i].as_ptr()));
+        Lanes {
+            shader: &rays[0],
+            to_eye: ld(&v[0]),
+            light: ld(&v[1]),
+            half: ld(&v[2]),
+        }
+    }
+
+    /// The shaded (Rα, Gα, Bα) of colours `c` (four channel vectors) with gradients `g`, lane
+    /// by lane as [`RayShader::shade`] computes them (α is unchanged).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, and the shader an integral shininess (see [`available`]).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(super) unsafe fn shade(
+        &self,
+        c: [std::arch::x86_64::__m256; 4],
+        g: [std::arch::x86_64::__m256; 3],
+        min_gradient: f32,
+    ) -> [std::arch::x86_64::__m256; 3] {
+        use std::arch::x86_64::*;
+        let s = self.shader.coefficients();
+        let exponent = self.shader.integral_shininess().unwrap_or(1);
+        let [gx, gy, gz] = g;
+        let [r, gr, b, alpha] = c;
+        let zero = _mm256_setzero_ps();
+        let splat = _mm256_set1_ps;
+        // (x·x' + y·y') + z·z', glam's order.
+        let dot = |x: __m256, y: __m256, z: __m256, v: [__m256; 3]| {
+            _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(x, v[0]), _mm256_mul_ps(y, v[1])),
+                _mm256_mul_ps(z, v[2]),
+            )
+        };
+        let len_sq = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(gx, gx), _mm256_mul_ps(gy, gy)),
+            _mm256_mul_ps(gz, gz),
+        );
+        let lit = _mm256_cmp_ps::<_CMP_GT_OQ>(len_sq, splat(min_gradient * min_gradient));
+        // n = g · −(1/√|g|²)
+        let scale = _mm256_xor_ps(
+            _mm256_div_ps(splat(1.0), _mm256_sqrt_ps(len_sq)),
+            splat(-0.0),
+        );
+        let (nx, ny, nz) = (
+            _mm256_mul_ps(gx, scale),
+            _mm256_mul_ps(gy, scale),
+            _mm256_mul_ps(gz, scale),
+        );
+        // Two-sided: negate the products where n faces away from the eye.
+        let flip = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(dot(nx, ny, nz, self.to_eye), zero),
+            splat(-0.0),
+        );
+        let n_dot_l = _mm256_max_ps(_mm256_xor_ps(dot(nx, ny, nz, self.light), flip), zero);
+        let spec = if s.specular > 0.0 {
+            let mut x = _mm256_max_ps(_mm256_xor_ps(dot(nx, ny, nz, self.half), flip), zero);
+            let (mut p, mut e) = (splat(1.0), exponent);
+            while e > 0 {
+                if e & 1 == 1 {
+                    p = _mm256_mul_ps(p, x);
+                }
+                x = _mm256_mul_ps(x, x);
+                e >>= 1;
+            }
+            let on = _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_l, zero);
+            _mm256_and_ps(_mm256_mul_ps(splat(s.specular), p), on)
+        } else {
+            zero
+        };
+        let k = _mm256_add_ps(splat(s.ambient), _mm256_mul_ps(splat(s.diffuse), n_dot_l));
+        let sa = _mm256_mul_ps(spec, alpha);
+        let channel = |v: __m256| {
+            let shaded = _mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(v, k), sa), alpha);
+            _mm256_blendv_ps(v, shaded, lit)
+        };
+        [channel(r), channel(gr), channel(b)]
     }
 }
 

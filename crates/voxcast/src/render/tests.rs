@@ -10,7 +10,7 @@ use crate::image::psnr;
 use crate::scene::{Compositing, ImageSpec, RenderSpec, TransferFunctionSpec, VolumeSpec};
 use crate::synthetic::{AnalyticField, Generator};
 use crate::transfer::TfSpace;
-use crate::volume::VoxelType;
+use crate::volume::{VoxelData, VoxelType};
 
 fn scene(
     source: &str,
@@ -128,7 +128,12 @@ fn front_to_back_equals_back_to_front() {
         };
         render.shading.enabled = shading;
         let s = scene("marschner-lobb", 41, spec.clone(), render.clone(), 64);
-        let a = renderer(&s, 2).render(None);
+        let mut front = renderer(&s, 2);
+        let packed = front.render(None);
+        // One ray at a time, front to back takes the very samples back to front takes.
+        front.set_packets(false);
+        let a = front.render(None);
+        assert_eq!(packed.image, a.image, "packets and single rays agree");
         let mut s2 = s.clone();
         s2.render.compositing = Compositing::BackToFront;
         let b = renderer(&s2, 2).render(None);
@@ -613,5 +618,122 @@ fn a_new_transfer_function_renders_as_a_fresh_renderer_would() {
     if let Ok(spec) = bad {
         assert!(renderer.set_transfer_function(spec).is_err());
         assert_eq!(renderer.render(None).image.pixels, b.image.pixels);
+    }
+}
+
+/// Eight rays at a time (packets, with the cell mask and DDA bounds) and one at a time (the
+/// DDA's stretches) give the same image, float for float, wherever packets run.
+#[test]
+fn packets_render_what_the_one_ray_loop_renders_bit_for_bit() {
+    use crate::scene::Acceleration;
+    let load = |text: &str| {
+        let mut s = Scene::from_json(text, std::path::Path::new("test.json")).unwrap();
+        s.image.width = 37; // not a multiple of the packet width
+        s.image.height = 29;
+        s.volume.size = Some([33, 30, 27]);
+        s
+    };
+    let ml = load(include_str!(
+        "../../../../bench/scenes/ml256-composite.json"
+    ));
+    let sparse = load(include_str!("../../../../bench/scenes/sparse-blob.json"));
+    let mut cases: Vec<(String, Scene)> =
+        vec![("ml".into(), ml.clone()), ("sparse".into(), sparse)];
+    for dtype in ["uint8", "uint16"] {
+        let mut s = ml.clone();
+        s.volume.dtype = Some(dtype.into());
+        cases.push((dtype.into(), s));
+    }
+    let mut shaded = ml.clone();
+    shaded.render.shading.enabled = true;
+    cases.push(("shaded".into(), shaded.clone()));
+    let mut jitter = shaded.clone();
+    jitter.render.jitter = true;
+    jitter.volume.dtype = Some("uint16".into());
+    cases.push(("shaded, jittered, uint16".into(), jitter));
+    let mut light = shaded.clone();
+    light.render.shading.light = crate::shade::LightKind::Directional;
+    light.render.shading.light_direction = Some([0.3, -0.5, 0.8]);
+    light.volume.spacing = Some([1.0, 0.7, 1.6]);
+    cases.push(("directional, anisotropic".into(), light));
+    let mut ortho = shaded.clone();
+    ortho.camera.projection = Projection::Orthographic;
+    cases.push(("orthographic".into(), ortho));
+    let mut inside = ml.clone();
+    inside.camera.distance_factor = 0.1; // the eye inside the volume
+    cases.push(("eye inside".into(), inside));
+    let accels = [
+        ("default", Acceleration::DEFAULT),
+        ("none", Acceleration::NONE),
+        (
+            "ess, no ert",
+            Acceleration {
+                ert: false,
+                ..Acceleration::DEFAULT
+            },
+        ),
+        (
+            "parc",
+            Acceleration {
+                parc: true,
+                ..Acceleration::DEFAULT
+            },
+        ),
+    ];
+    let (mut compared, mut active) = (0, 0);
+    for (name, s) in &cases {
+        for (accel_name, accel) in accels {
+            let mut s = s.clone();
+            s.render.acceleration = accel;
+            let volume = s.load_volume(&|_| unreachable!()).unwrap();
+            // The signed types the generators do not make: the same values, shifted.
+            let volume = match (name.as_str(), volume.data()) {
+                ("ml", VoxelData::F32(v)) if accel_name == "parc" => {
+                    let shifted: Vec<i16> = v
+                        .as_slice()
+                        .iter()
+                        .map(|&x| (x * 60000.0 - 30000.0) as i16)
+                        .collect();
+                    Volume::from_vec(*volume.grid(), shifted).unwrap()
+                }
+                ("ml", VoxelData::F32(v)) if accel_name == "none" => {
+                    let shifted: Vec<i8> = v
+                        .as_slice()
+                        .iter()
+                        .map(|&x| (x * 250.0 - 125.0) as i8)
+                        .collect();
+                    Volume::from_vec(*volume.grid(), shifted).unwrap()
+                }
+                _ => volume,
+            };
+            let mut r = Renderer::new(&s, Arc::new(volume), 2).unwrap();
+            let packed = r.render(None);
+            active += r.packets_active() as usize;
+            r.set_packets(false);
+            assert!(!r.packets_active());
+            let single = r.render(None);
+            let differing = packed
+                .image
+                .pixels
+                .iter()
+                .zip(&single.image.pixels)
+                .filter(|(a, b)| a.to_array().map(f32::to_bits) != b.to_array().map(f32::to_bits))
+                .count();
+            assert_eq!(
+                differing, 0,
+                "{name}, {accel_name}: {differing} pixels differ"
+            );
+            assert!(
+                single.image.pixels.iter().any(|p| p.w > 0.01),
+                "{name}: empty image"
+            );
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, cases.len() * accels.len());
+    if crate::sample::simd_enabled() {
+        assert_eq!(active, compared, "every case runs in packets where AVX2 is");
+    } else {
+        eprintln!("no AVX2 here (or VOXCAST_SIMD=off): packets are not used");
     }
 }

@@ -115,9 +115,36 @@ pub trait Field: Sync {
         _mm256_loadu_ps(v.as_ptr())
     }
 
-    /// Hints the cache that the value at `p` will be wanted soon (no effect by default).
-    #[inline(always)]
-    fn prefetch(&self, _p: Vec3A) {}
+    /// The gradients ([`Field::gradient`]) at the positions of the lanes set in `want`
+    /// (lane i of `p[a]` is coordinate a of position i), each bit for bit `gradient` there;
+    /// zero in the other lanes. By default one at a time.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; a filter that answers `vector_lanes` may ask more of it.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn gradient_lanes(
+        &self,
+        p: [std::arch::x86_64::__m256; 3],
+        want: u32,
+        inv_two_spacing: Vec3A,
+    ) -> [std::arch::x86_64::__m256; 3] {
+        use std::arch::x86_64::*;
+        let mut axes = [[0.0f32; 8]; 3];
+        for (a, lanes) in axes.iter_mut().enumerate() {
+            _mm256_storeu_ps(lanes.as_mut_ptr(), p[a]);
+        }
+        let mut g = [[0.0f32; 8]; 3];
+        for i in (0..8).filter(|i| want >> i & 1 != 0) {
+            let gi = self.gradient(
+                Vec3A::new(axes[0][i], axes[1][i], axes[2][i]),
+                inv_two_spacing,
+            );
+            (g[0][i], g[1][i], g[2][i]) = (gi.x, gi.y, gi.z);
+        }
+        [0, 1, 2].map(|a| _mm256_loadu_ps(g[a].as_ptr()))
+    }
 
     /// The gradient ∇f at `p` by central differences of the reconstruction one voxel either
     /// side (eq. 10 up to its sign), per world unit: component a is divided by 2·spacing[a].

@@ -76,8 +76,16 @@ pub(crate) unsafe fn trilinear8<T: Voxel>(
         _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
     );
     // The scalar path's position, base + delta·k, per axis.
-    let at = |b: f32, d: f32| _mm256_add_ps(_mm256_set1_ps(b), _mm256_mul_ps(_mm256_set1_ps(d), lanes));
-    let v = trilinear_lanes(grid, [at(base.x, delta.x), at(base.y, delta.y), at(base.z, delta.z)]);
+    let at =
+        |b: f32, d: f32| _mm256_add_ps(_mm256_set1_ps(b), _mm256_mul_ps(_mm256_set1_ps(d), lanes));
+    let v = trilinear_lanes(
+        grid,
+        [
+            at(base.x, delta.x),
+            at(base.y, delta.y),
+            at(base.z, delta.z),
+        ],
+    );
     let mut out = [0.0f32; 8];
     _mm256_storeu_ps(out.as_mut_ptr(), v);
     out
@@ -302,4 +310,117 @@ pub(crate) unsafe fn corner_differences<T: Voxel>(
         ),
     );
     [x, y, z]
+}
+
+/// Gradients at eight positions (lane i of `p[a]` is coordinate a of position i) for the
+/// lanes set in `want` whose cell is interior (every index at least 1 and at most n − 3), as
+/// [`super::Field::gradient`] computes them there before the spacing: eq. 10 at the cell's
+/// eight corners (differences in the same order) blended with `blend`'s lerps, from 32
+/// gathers. Returns the three axes' unscaled sums and the lanes it filled; the others (not
+/// wanted, or touching the border) hold zero.
+///
+/// # Safety
+/// As [`trilinear8`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(crate) unsafe fn gradient_lanes<T: Voxel>(
+    grid: &Grid<'_, T>,
+    p: [std::arch::x86_64::__m256; 3],
+    want: u32,
+    dims: [usize; 3],
+) -> ([std::arch::x86_64::__m256; 3], u32) {
+    use std::arch::x86_64::*;
+    let zero = _mm256_setzero_ps();
+    let axis = |p: __m256, limit: f32, n: usize| {
+        let q = _mm256_min_ps(_mm256_max_ps(p, zero), _mm256_set1_ps(limit));
+        let i = _mm256_cvttps_epi32(q);
+        // 1 ≤ i ≤ n − 3, i.e. 0 < i < n − 2.
+        let inside = _mm256_and_si256(
+            _mm256_cmpgt_epi32(i, _mm256_setzero_si256()),
+            _mm256_cmpgt_epi32(_mm256_set1_epi32(n as i32 - 2), i),
+        );
+        (i, _mm256_sub_ps(q, _mm256_cvtepi32_ps(i)), inside)
+    };
+    let (ix, fx, inx) = axis(p[0], grid.limit.x, dims[0]);
+    let (iy, fy, iny) = axis(p[1], grid.limit.y, dims[1]);
+    let (iz, fz, inz) = axis(p[2], grid.limit.z, dims[2]);
+    let interior = _mm256_and_si256(_mm256_and_si256(inx, iny), inz);
+    let lanes = want & _mm256_movemask_ps(_mm256_castsi256_ps(interior)) as u32;
+    if lanes == 0 {
+        return ([zero; 3], 0);
+    }
+    // Lane i gathers only where bit i of `lanes` is set.
+    let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    let gate = _mm256_cmpeq_epi32(
+        _mm256_and_si256(_mm256_set1_epi32(lanes as i32), bits),
+        bits,
+    );
+    let (sy, sz) = (grid.stride_y as i32, grid.stride_z as i32);
+    let index = _mm256_add_epi32(
+        ix,
+        _mm256_add_epi32(
+            _mm256_mullo_epi32(iy, _mm256_set1_epi32(sy)),
+            _mm256_mullo_epi32(iz, _mm256_set1_epi32(sz)),
+        ),
+    );
+    let ptr = grid.data.as_ptr();
+    // SAFETY (every gather): only interior lanes read, and for an interior cell every voxel
+    // of the stencil (at most one beyond the cell's corners per axis) is inside the grid;
+    // a 16-bit read takes the voxel after it too, and an 8-bit one the three after it,
+    // which for the stencil's last voxels lie in the next row, also inside the grid.
+    let fetch = |o: i32| -> __m256 {
+        let at = _mm256_add_epi32(index, _mm256_set1_epi32(o));
+        match T::TYPE {
+            VoxelType::F32 => _mm256_mask_i32gather_ps::<4>(
+                zero,
+                ptr as *const f32,
+                at,
+                _mm256_castsi256_ps(gate),
+            ),
+            VoxelType::U16 | VoxelType::I16 => {
+                let d = _mm256_mask_i32gather_epi32::<2>(
+                    _mm256_setzero_si256(),
+                    ptr as *const i32,
+                    at,
+                    gate,
+                );
+                let v = if T::TYPE == VoxelType::I16 {
+                    _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d))
+                } else {
+                    _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d))
+                };
+                _mm256_cvtepi32_ps(v)
+            }
+            VoxelType::U8 | VoxelType::I8 => {
+                let d = _mm256_mask_i32gather_epi32::<1>(
+                    _mm256_setzero_si256(),
+                    ptr as *const i32,
+                    at,
+                    gate,
+                );
+                let v = if T::TYPE == VoxelType::I8 {
+                    _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d))
+                } else {
+                    _mm256_and_si256(d, _mm256_set1_epi32(0xff))
+                };
+                _mm256_cvtepi32_ps(v)
+            }
+            // `supported` admits no other type.
+            _ => unreachable!("gradient_lanes called for {:?}", T::TYPE),
+        }
+    };
+    let lerp =
+        |a: __m256, b: __m256, f: __m256| _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), f));
+    // `blend` of eq. 10 along `step` at the eight corners: z, then y, then x, each corner's
+    // difference taken just before its lerp (few vectors live at once: no spills).
+    let along = |step: i32| {
+        let diff = |c: i32| _mm256_sub_ps(fetch(c + step), fetch(c - step));
+        // Corners (x, y) of the k plane at `c`, of the k + 1 plane at `c + sz`.
+        let z = |c: i32| lerp(diff(c), diff(c + sz), fz);
+        let n0 = lerp(z(0), z(sy), fy);
+        let n1 = lerp(z(1), z(sy + 1), fy);
+        lerp(n0, n1, fx)
+    };
+    ([along(1), along(sy), along(sz)], lanes)
 }

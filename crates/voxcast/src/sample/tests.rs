@@ -397,3 +397,98 @@ fn the_row_loaded_gradient_equals_the_scalar_one_bit_for_bit() {
         gradient_matches_reference(&f64s, dims);
     }
 }
+
+/// `values_lanes` and `gradient_lanes` (the packets' reconstruction) at eight arbitrary
+/// positions, against `value` and `gradient` one by one, bit for bit.
+#[cfg(target_arch = "x86_64")]
+fn lanes_match_scalar<T: crate::volume::Voxel>(data: &[T], dims: [usize; 3]) {
+    use std::arch::x86_64::*;
+    let f = Trilinear::new(data, dims);
+    if !f.vector_lanes() {
+        eprintln!("no AVX2 here: the lane reconstruction is not used");
+        return;
+    }
+    let inv = Vec3A::new(0.5, 0.25, 1.0);
+    let top = [
+        (dims[0] - 1) as f32,
+        (dims[1] - 1) as f32,
+        (dims[2] - 1) as f32,
+    ];
+    // Positions over and beyond the grid (border cells take the clamping fallback), the
+    // grazing rays' lattice points, and NaN.
+    let mut ps = positions(-1.0, [top[0] + 1.0, top[1] + 1.0, top[2] + 1.0], 800);
+    for (base, delta) in grazing_rays(dims) {
+        ps.extend((0..4).map(|k| base + delta * k as f32));
+    }
+    ps.push(Vec3A::splat(f32::NAN));
+    let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan();
+    for (n, chunk) in ps.chunks_exact(8).enumerate() {
+        let axis = |a: usize| std::array::from_fn::<f32, 8, _>(|i| chunk[i][a]);
+        let (x, y, z) = (axis(0), axis(1), axis(2));
+        // A different subset of lanes each time, all of them every fourth.
+        let want = if n % 4 == 0 {
+            0xff
+        } else {
+            (n as u32 * 0x9e37) & 0xff
+        };
+        let mut v = [0.0f32; 8];
+        let mut g = [[0.0f32; 8]; 3];
+        // SAFETY: `vector_lanes` found AVX2.
+        unsafe {
+            let p = [
+                _mm256_loadu_ps(x.as_ptr()),
+                _mm256_loadu_ps(y.as_ptr()),
+                _mm256_loadu_ps(z.as_ptr()),
+            ];
+            _mm256_storeu_ps(v.as_mut_ptr(), f.values_lanes(p));
+            let gl = f.gradient_lanes(p, want, inv);
+            for a in 0..3 {
+                _mm256_storeu_ps(g[a].as_mut_ptr(), gl[a]);
+            }
+        }
+        for (i, &p) in chunk.iter().enumerate() {
+            let value = f.value(p);
+            assert!(
+                same(v[i], value),
+                "{:?} {dims:?} at {p}: {} vs {value}",
+                T::TYPE,
+                v[i]
+            );
+            let grad = if want >> i & 1 != 0 {
+                f.gradient(p, inv)
+            } else {
+                Vec3A::ZERO
+            };
+            for a in 0..3 {
+                assert!(
+                    same(g[a][i], grad[a]),
+                    "{:?} {dims:?} at {p}, axis {a}: {} vs {}",
+                    T::TYPE,
+                    g[a][i],
+                    grad[a]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+#[cfg(target_arch = "x86_64")]
+fn eight_positions_at_once_reconstruct_as_one_at_a_time() {
+    for dims in [[2, 2, 2], [4, 4, 4], [3, 5, 7], [9, 8, 7], [17, 16, 3]] {
+        let f = noise(dims);
+        lanes_match_scalar(&f, dims);
+        let u16s: Vec<u16> = f.iter().map(|&x| (x * 65535.0) as u16).collect();
+        lanes_match_scalar(&u16s, dims);
+        let i16s: Vec<i16> = f.iter().map(|&x| (x * 65535.0 - 32768.0) as i16).collect();
+        lanes_match_scalar(&i16s, dims);
+        // Boxed to exactly n voxels: the 8- and 16-bit gathers must not read past the end.
+        let u8s: Vec<u8> = f.iter().map(|&x| (x * 255.0) as u8).collect();
+        lanes_match_scalar(&u8s.into_boxed_slice(), dims);
+        let i8s: Vec<i8> = f.iter().map(|&x| (x * 255.0 - 128.0) as i8).collect();
+        lanes_match_scalar(&i8s.into_boxed_slice(), dims);
+    }
+    let mut nan = noise([6, 6, 6]);
+    nan[100] = f32::NAN;
+    lanes_match_scalar(&nan, [6, 6, 6]);
+}

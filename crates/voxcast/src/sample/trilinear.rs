@@ -148,25 +148,6 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
         }
     }
 
-    #[inline(always)]
-    fn prefetch(&self, p: Vec3A) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::x86_64::*;
-            let (base, _) = self.locate(p);
-            let d = self.data.as_ptr();
-            // SAFETY: prefetches never fault; the offsets stay inside the grid (the cell's
-            // corner rows, as `corners` reads them).
-            unsafe {
-                let (sy, sz) = (self.stride_y, self.stride_z);
-                _mm_prefetch::<_MM_HINT_T0>(d.add(base) as *const i8);
-                _mm_prefetch::<_MM_HINT_T0>(d.add(base + sy) as *const i8);
-                _mm_prefetch::<_MM_HINT_T0>(d.add(base + sz) as *const i8);
-                _mm_prefetch::<_MM_HINT_T0>(d.add(base + sy + sz) as *const i8);
-            }
-        }
-    }
-
     fn vector_lanes(&self) -> bool {
         self.simd
     }
@@ -186,6 +167,51 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
         // SAFETY: `vector_lanes` (`simd`) holds only where `supported` found AVX2 and this
         // voxel type and length; the strides and limit are this grid's.
         super::simd::trilinear_lanes(&grid, p)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and `vector_lanes` must hold.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn gradient_lanes(
+        &self,
+        p: [std::arch::x86_64::__m256; 3],
+        want: u32,
+        inv_two_spacing: Vec3A,
+    ) -> [std::arch::x86_64::__m256; 3] {
+        use std::arch::x86_64::*;
+        let grid = super::simd::Grid {
+            data: self.data,
+            stride_y: self.stride_y,
+            stride_z: self.stride_z,
+            limit: self.limit,
+        };
+        // SAFETY: as `values_lanes`.
+        let (g, done) = super::simd::gradient_lanes(&grid, p, want, self.dims);
+        let scale = |v: __m256, s: f32| _mm256_mul_ps(v, _mm256_set1_ps(s));
+        let mut g = [
+            scale(g[0], inv_two_spacing.x),
+            scale(g[1], inv_two_spacing.y),
+            scale(g[2], inv_two_spacing.z),
+        ];
+        let border = want & !done;
+        if border != 0 {
+            // Cells at the border: the scalar gradient, which clamps.
+            let mut axes = [[0.0f32; 8]; 3];
+            let mut out = [[0.0f32; 8]; 3];
+            for a in 0..3 {
+                _mm256_storeu_ps(axes[a].as_mut_ptr(), p[a]);
+                _mm256_storeu_ps(out[a].as_mut_ptr(), g[a]);
+            }
+            for i in (0..8).filter(|i| border >> i & 1 != 0) {
+                let at = Vec3A::new(axes[0][i], axes[1][i], axes[2][i]);
+                let gi = self.gradient(at, inv_two_spacing);
+                (out[0][i], out[1][i], out[2][i]) = (gi.x, gi.y, gi.z);
+            }
+            g = [0, 1, 2].map(|a| _mm256_loadu_ps(out[a].as_ptr()));
+        }
+        g
     }
 
     #[inline]

@@ -119,8 +119,14 @@ impl Lut {
         v: std::arch::x86_64::__m256,
     ) -> [std::arch::x86_64::__m256; 4] {
         use std::arch::x86_64::*;
-        let x = _mm256_mul_ps(_mm256_sub_ps(v, _mm256_set1_ps(self.lo)), _mm256_set1_ps(self.scale));
-        let x = _mm256_min_ps(_mm256_max_ps(x, _mm256_setzero_ps()), _mm256_set1_ps(self.last));
+        let x = _mm256_mul_ps(
+            _mm256_sub_ps(v, _mm256_set1_ps(self.lo)),
+            _mm256_set1_ps(self.scale),
+        );
+        let x = _mm256_min_ps(
+            _mm256_max_ps(x, _mm256_setzero_ps()),
+            _mm256_set1_ps(self.last),
+        );
         let i = _mm256_cvttps_epi32(_mm256_add_ps(x, _mm256_set1_ps(0.5)));
         // Entry i's channel c is float 4i + c of the table.
         let i = _mm256_slli_epi32::<2>(i);
