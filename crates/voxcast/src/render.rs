@@ -30,6 +30,10 @@ use crate::with_voxels;
 /// faster than 16 and 8 on ml256-composite (neighbouring rays share cache lines).
 const TILE: u32 = 32;
 
+/// The pixels of a packet, width × height = [`LANES`]: 4×2 measured 8–15% faster than 8×1 on
+/// ml256-shaded and -composite (the lanes' gathers share more cache lines).
+const PACKET: (u32, u32) = (4, 2);
+
 /// Evaluates `$body` with `$field` bound to the renderer's reconstruction filter over its
 /// voxel type: one monomorphized copy of the integrators per (filter, type).
 macro_rules! with_field {
@@ -582,7 +586,7 @@ impl Renderer {
                         Some(input)
                     };
                     if packets {
-                        // Eight neighbouring rays of a row at a time, each clipped to the
+                        // Eight neighbouring rays (a 4×2 block) at a time, each clipped to the
                         // stretch from its first to its last occupied block (the cell mask
                         // skips the empty space between).
                         let clipped = |x: u32, y: u32| {
@@ -590,19 +594,27 @@ impl Renderer {
                             input.span = intervals.bounds(&input.ray, input.span)?;
                             Some(input)
                         };
-                        for y in y0..y1 {
-                            for xs in (x0..x1).step_by(LANES) {
+                        let tw = (x1 - x0) as usize;
+                        pixels.resize(tw * (y1 - y0) as usize, Vec4::ZERO);
+                        let (pw, ph) = PACKET;
+                        for ys in (y0..y1).step_by(ph as usize) {
+                            for xs in (x0..x1).step_by(pw as usize) {
+                                let at = |i: usize| (xs + i as u32 % pw, ys + i as u32 / pw);
                                 let inputs: [Option<RayInput>; LANES] = std::array::from_fn(|i| {
-                                    let x = xs + i as u32;
-                                    if x < x1 {
+                                    let (x, y) = at(i);
+                                    if x < x1 && y < y1 {
                                         clipped(x, y)
                                     } else {
                                         None
                                     }
                                 });
                                 let c = integrator.integrate_packet(field, &inputs, &mut samples);
-                                let n = (x1 - xs).min(LANES as u32) as usize;
-                                pixels.extend_from_slice(&c[..n]);
+                                for (i, c) in c.into_iter().enumerate() {
+                                    let (x, y) = at(i);
+                                    if x < x1 && y < y1 {
+                                        pixels[(y - y0) as usize * tw + (x - x0) as usize] = c;
+                                    }
+                                }
                             }
                         }
                         if let Some(p) = progress {
