@@ -1,13 +1,15 @@
-//! The finest level of empty-space skipping: one bit per 4³ sub-block, tested eight samples
-//! at a time inside the stretches the DDA hands out.
+//! The finest level of empty-space skipping: one bit per 4³ sub-block, tested per sample.
 //!
-//! The DDA ([`super::SkipIntervals`]) pays per block it visits, so it walks the coarse grid
-//! and leaves the fine empty space to this map: before reconstructing a run of eight lattice
-//! samples, the integrator asks which of them lie in a sub-block whose bounds are visible
-//! under the transfer function. A sample in an invisible sub-block classifies to zero
-//! opacity and zero (opacity-weighted) colour, and compositing it is an exact no-op, so
-//! dropping a run of such samples changes no pixel. The map is 1 bit per 64 cells (32 KiB
-//! for a 256³ volume), small enough to stay in the first-level cache while a ray walks it.
+//! The DDA ([`super::SkipIntervals`]) pays per block it visits; a packet of eight rays
+//! (`integrate::packet`) walks each of its rays only between the first and last occupied
+//! blocks the DDA finds and leaves the empty space between to this map: before
+//! reconstructing a step, it asks which of its rays' positions lie in a sub-block whose
+//! bounds are visible under the transfer function. A sample in an invisible sub-block
+//! classifies to zero opacity and zero (opacity-weighted) colour, and compositing it is an
+//! exact no-op, so a step none of whose samples is visible is dropped without changing a
+//! pixel. Each position is judged by the cell it is reconstructed from (the same clamp and
+//! truncation), whose voxels the sub-block's bounds cover. The map is 1 bit per 64 cells
+//! (32 KiB for a 256³ volume), small enough to stay in the first-level cache.
 
 use glam::Vec3A;
 
@@ -75,55 +77,26 @@ impl CellMask {
         self.bits[index >> 5] >> (index & 31) & 1 != 0
     }
 
-    /// Which of the lattice samples `base + delta·(k + i)`, i < n (n ≤ 8), may be visible:
-    /// bit i set for sample i. Positions are computed as the reconstruction computes them
-    /// (bit for bit), so each sample is judged by the cell it is reconstructed from.
-    #[inline(always)]
-    pub fn visible8(&self, base: Vec3A, delta: Vec3A, k: f32, n: usize) -> u32 {
-        #[cfg(target_arch = "x86_64")]
-        if self.vector {
-            // SAFETY: `vector` is set only where AVX2 was detected.
-            return unsafe { self.visible8_avx2(base, delta, k) } & ((1u32 << n) - 1);
-        }
-        (0..n)
-            .filter(|&i| self.visible(base + delta * (k + i as f32)))
-            .fold(0, |m, i| m | 1 << i)
-    }
-
-    /// [`CellMask::visible8`] for all eight lanes, with gathers.
+    /// Which of eight positions (lane i of `p[a]` is coordinate a of position i) lie in a
+    /// visible sub-block: bit i set for position i.
     ///
     /// # Safety
     /// The CPU must have AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn visible8_avx2(&self, base: Vec3A, delta: Vec3A, k: f32) -> u32 {
-        use std::arch::x86_64::*;
-        let lanes = _mm256_add_ps(
-            _mm256_set1_ps(k),
-            _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
-        );
-        // The reconstruction's position, base + delta·k, per axis.
-        let at = |b: f32, d: f32| {
-            _mm256_add_ps(_mm256_set1_ps(b), _mm256_mul_ps(_mm256_set1_ps(d), lanes))
-        };
-        self.lanes([
-            at(base.x, delta.x),
-            at(base.y, delta.y),
-            at(base.z, delta.z),
-        ])
-    }
-
-    /// Which of eight positions (lane i of `p[a]` is coordinate a of position i) lie in a
-    /// visible sub-block: bit i set for position i.
-    ///
-    /// # Safety
-    /// The CPU must have AVX2, and `vector` must hold.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
     pub(crate) unsafe fn lanes(&self, p: [std::arch::x86_64::__m256; 3]) -> u32 {
         use std::arch::x86_64::*;
+        if !self.vector {
+            // Sub-block indices past i32 (or the vector path turned off): one at a time.
+            let mut axes = [[0.0f32; 8]; 3];
+            for (a, lanes) in axes.iter_mut().enumerate() {
+                _mm256_storeu_ps(lanes.as_mut_ptr(), p[a]);
+            }
+            return (0..8)
+                .filter(|&i| self.visible(Vec3A::new(axes[0][i], axes[1][i], axes[2][i])))
+                .fold(0, |m, i| m | 1 << i);
+        }
         let zero = _mm256_setzero_ps();
         // As the reconstruction: clamp (max first, so NaN lands on 0), truncate; then the
         // sub-block of the cell.
@@ -131,7 +104,7 @@ impl CellMask {
             let q = _mm256_min_ps(_mm256_max_ps(p, zero), _mm256_set1_ps(limit));
             _mm256_srli_epi32::<2>(_mm256_cvttps_epi32(q))
         };
-        const _: () = assert!(SUB == 4, "visible8_avx2 shifts by log2(SUB) = 2");
+        const _: () = assert!(SUB == 4, "`lanes` shifts by log2(SUB) = 2");
         let sx = axis(p[0], self.limit.x);
         let sy = axis(p[1], self.limit.y);
         let sz = axis(p[2], self.limit.z);

@@ -81,7 +81,7 @@ impl IntervalIterator for SkipIntervals<'_> {
     /// from the exit: each stops at the first visible block it meets (with proximity clouds,
     /// in a few steps through empty space), so the occupied middle is never walked. The
     /// reversed walk rounds its block faces differently from the forward one by a few ulps,
-    /// far inside the one-step margin every stretch carries.
+    /// which a hundredth of the margin covers.
     fn bounds(&self, ray: &IndexRay, span: Interval) -> Option<Interval> {
         let first = |ray: &IndexRay, span: Interval| {
             let mut t0 = None;
@@ -97,6 +97,9 @@ impl IntervalIterator for SkipIntervals<'_> {
             direction: -ray.direction,
         };
         let length = span.t1 - span.t0;
+        // A hundredth of the margin more covers the reversed walk's rounding, so the bounds
+        // hold every stretch exactly as the forward walk hands it out.
+        let slack = 0.01 * self.margin;
         let t1 = first(
             &back,
             Interval {
@@ -104,7 +107,7 @@ impl IntervalIterator for SkipIntervals<'_> {
                 t1: length,
             },
         )
-        .map_or(span.t1, |t| span.t1 - t)
+        .map_or(span.t1, |t| span.t1 - t + slack)
         .min(span.t1);
         (t0 < t1).then_some(Interval { t0, t1 })
     }

@@ -244,3 +244,134 @@ fn the_distance_map_is_the_chebyshev_distance() {
         assert_eq!(o.distances[i], want, "block {p:?}");
     }
 }
+
+/// Every position the cell mask calls invisible reconstructs to a value of zero opacity
+/// (so dropping it is lossless), the map is not all ones (so it skips), and the eight-lane
+/// test agrees with the one-position one.
+#[test]
+fn the_cell_mask_drops_only_transparent_samples() {
+    use crate::sample::{Field, Trilinear};
+    use crate::volume::VoxelData;
+    let mut cases = vec![load(ML), load(SPARSE)];
+    cases[0].volume.size = Some([37, 41, 29]);
+    for s in cases {
+        let s = {
+            let mut s = s;
+            s.render.acceleration = Acceleration::DEFAULT;
+            s
+        };
+        let volume = s.load_volume(&|_| unreachable!()).unwrap();
+        let dims = volume.grid().dims;
+        let r = Renderer::new(&s, Arc::new(volume.clone()), 2).unwrap();
+        let mask = r
+            .skipping()
+            .and_then(|(_, o)| o.cell_mask.as_ref())
+            .expect("skipping builds the cell mask");
+        let lut = r.integrator().lut;
+        let mut state = 0x2545_f491u32;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32
+        };
+        let (mut dropped, mut total) = (0, 0);
+        let mut check = |values: &dyn Fn(glam::Vec3A) -> f32| {
+            for _ in 0..20_000 {
+                let p = glam::Vec3A::new(next(), next(), next()) * 1.1 - 0.05;
+                let p = p * glam::Vec3A::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);
+                total += 1;
+                if !mask.visible(p) {
+                    dropped += 1;
+                    let v = values(p);
+                    assert_eq!(lut.lookup(v).w, 0.0, "dropped {p} has value {v}");
+                }
+            }
+        };
+        match volume.data() {
+            VoxelData::F32(v) => {
+                let f = Trilinear::new(v.as_slice(), dims);
+                check(&|p| f.value(p));
+            }
+            VoxelData::U8(v) => {
+                let f = Trilinear::new(v.as_slice(), dims);
+                check(&|p| f.value(p));
+            }
+            other => panic!("unexpected {:?}", other.voxel_type()),
+        }
+        assert!(dropped > total / 20, "the mask skips: {dropped} of {total}");
+        #[cfg(target_arch = "x86_64")]
+        if crate::sample::simd_enabled() {
+            use std::arch::x86_64::*;
+            for n in 0..2000 {
+                let ps: [glam::Vec3A; 8] = std::array::from_fn(|i| {
+                    glam::Vec3A::new(
+                        n as f32 * 0.37 % 40.0,
+                        i as f32 * 4.1,
+                        (n * i) as f32 % 31.0,
+                    ) - 1.0
+                });
+                let axis = |a: usize| std::array::from_fn::<f32, 8, _>(|i| ps[i][a]);
+                let (x, y, z) = (axis(0), axis(1), axis(2));
+                // SAFETY: AVX2 was detected.
+                let got = unsafe {
+                    mask.lanes([
+                        _mm256_loadu_ps(x.as_ptr()),
+                        _mm256_loadu_ps(y.as_ptr()),
+                        _mm256_loadu_ps(z.as_ptr()),
+                    ])
+                };
+                let want = (0..8)
+                    .filter(|&i| mask.visible(ps[i]))
+                    .fold(0, |m, i| m | 1 << i);
+                assert_eq!(got, want, "positions {ps:?}");
+            }
+        }
+    }
+}
+
+/// The DDA's bounds for a packet hold every stretch its walk hands out.
+#[test]
+fn dda_bounds_hold_every_stretch() {
+    use crate::interval::{Interval, IntervalIterator};
+    for text in [ML, SPARSE] {
+        let mut s = load(text);
+        s.volume.size = Some([45, 39, 33]);
+        s.render.acceleration = Acceleration::DEFAULT;
+        let volume = s.load_volume(&|_| unreachable!()).unwrap();
+        let r = Renderer::new(&s, Arc::new(volume), 2).unwrap();
+        let (_, occupancy) = r.skipping().unwrap();
+        let skip = crate::accel::SkipIntervals {
+            occupancy,
+            margin: r.integrator().step,
+        };
+        let (mut rays, mut clipped) = (0, 0);
+        for y in 0..64 {
+            for x in 0..64 {
+                let Some(input) = r.ray_input(x, y) else {
+                    continue;
+                };
+                let mut stretches: Vec<Interval> = Vec::new();
+                let _ = skip.walk(&input.ray, input.span, |iv| {
+                    stretches.push(iv);
+                    std::ops::ControlFlow::Continue(())
+                });
+                let bounds = skip.bounds(&input.ray, input.span);
+                match (stretches.first(), stretches.last(), bounds) {
+                    (None, None, None) => {}
+                    (Some(first), Some(last), Some(b)) => {
+                        assert!(
+                            b.t0 <= first.t0 && b.t1 >= last.t1,
+                            "{b:?} vs {stretches:?}"
+                        );
+                        assert!(b.t0 >= input.span.t0 && b.t1 <= input.span.t1);
+                        clipped += (b.t1 - b.t0 < 0.99 * (input.span.t1 - input.span.t0)) as usize;
+                    }
+                    other => panic!("walk and bounds disagree: {other:?}"),
+                }
+                rays += 1;
+            }
+        }
+        assert!(rays > 1000 && clipped > 0, "{rays} rays, {clipped} clipped");
+    }
+}
