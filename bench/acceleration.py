@@ -237,7 +237,11 @@ techniques are lossy: all opt-in.
 - `ess`: content-based empty-space skipping [KW03]: 8³-voxel macrocells store min/max over the
   filter's footprint; a block whose range maps to zero opacity is skipped by a 3D DDA. Inside a
   partly visible block, its eight 4³ sub-blocks (bounds coded onto 16 bits, rounded outward)
-  are skipped the same way: a second level, lossless too.
+  are skipped the same way: a second level, lossless too. Where rays go eight at a time (the
+  packets: post-classified front-to-back compositing, shaded or not, trilinear, AVX2 — the
+  bench scenes), the DDA only finds each ray's first and last occupied block, and a bit map of
+  the visible sub-blocks (the cell mask, 1 bit per 64 cells) drops every step at which none of
+  the eight rays' samples is visible; one ray at a time, the DDA hands out the stretches.
 - `proximity`: proximity clouds [CS94]: a Chebyshev distance map over the macrocells lets the DDA
   jump the whole empty cube around a block.
 - `parc`: PARC [SA95]: per frame, the surface blocks (visible blocks with an empty face neighbour)
