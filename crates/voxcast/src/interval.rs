@@ -49,8 +49,7 @@ pub trait IntervalIterator: Sync {
     /// The part of `span` from the start of the first stretch [`IntervalIterator::walk`]
     /// hands out to the end of the last (`None` when there is none): what a ray traced
     /// without the stretches (in a packet) must still sample. By default all of `span`.
-    fn bounds(&self, ray: &IndexRay, span: Interval) -> Option<Interval> {
-        let _ = ray;
+    fn bounds(&self, _ray: &IndexRay, span: Interval) -> Option<Interval> {
         Some(span)
     }
 }

@@ -89,12 +89,9 @@ impl CellMask {
         use std::arch::x86_64::*;
         if !self.vector {
             // Sub-block indices past i32 (or the vector path turned off): one at a time.
-            let mut axes = [[0.0f32; 8]; 3];
-            for (a, lanes) in axes.iter_mut().enumerate() {
-                _mm256_storeu_ps(lanes.as_mut_ptr(), p[a]);
-            }
+            let at = crate::sample::lane_positions(p);
             return (0..8)
-                .filter(|&i| self.visible(Vec3A::new(axes[0][i], axes[1][i], axes[2][i])))
+                .filter(|&i| self.visible(at[i]))
                 .fold(0, |m, i| m | 1 << i);
         }
         let zero = _mm256_setzero_ps();

@@ -19,7 +19,7 @@ pub struct Occupancy {
     /// Per block, bit sx + 2·sy + 4·sz set when that sub-block is visible (see
     /// [`super::SUB`]); empty: no sub-block level (every sub-block of a visible block counts).
     pub masks: Vec<u8>,
-    /// The sub-block bits the integrators test eight samples at a time (see [`CellMask`]);
+    /// The sub-block bits packets test at each step (see [`CellMask`]);
     /// `None` until [`Occupancy::with_cell_mask`].
     pub cell_mask: Option<CellMask>,
 }

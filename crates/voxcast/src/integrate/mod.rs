@@ -150,8 +150,8 @@ pub struct Integrator<'a> {
     pub roulette: Option<(f32, f32)>,
     /// The lossy pyramid techniques (presence, homogeneity, β), when any is on.
     pub lossy: Option<Lossy<'a>>,
-    /// Sub-block visibility under `lut`: the post-classified runs drop eight samples at a
-    /// time that lie in invisible sub-blocks (lossless); `None` without empty-space skipping.
+    /// Sub-block visibility under `lut`: packets drop each step none of whose eight samples
+    /// lies in a visible sub-block (lossless); `None` without empty-space skipping.
     pub cell_mask: Option<&'a CellMask>,
 }
 

@@ -41,7 +41,7 @@ impl Integrator<'_> {
             // Shading through the vector Blinn-Phong, which takes integral exponents only.
             && self
                 .shader
-                .is_none_or(|s| s.along(glam::Vec3A::Z).integral_shininess().is_some())
+                .is_none_or(|s| super::shade8::available(&s.along(glam::Vec3A::Z)))
             && field.vector_lanes()
             && crate::sample::simd_enabled()
     }
@@ -56,10 +56,16 @@ impl Integrator<'_> {
         inputs: &[Option<RayInput>; LANES],
         samples: &mut u64,
     ) -> [Vec4; LANES] {
-        assert!(self.packets(field), "integrate_packet outside `packets`");
+        // What safety needs is checked always; the rest of `packets` (the caller decided it
+        // once per frame) only in debug builds.
+        assert!(
+            field.vector_lanes() && crate::sample::simd_enabled(),
+            "integrate_packet needs AVX2 and a vector field"
+        );
+        debug_assert!(self.packets(field), "integrate_packet outside `packets`");
         #[cfg(target_arch = "x86_64")]
         {
-            // SAFETY: `packets` found AVX2 and a field whose `values_lanes` runs on it.
+            // SAFETY: AVX2 was detected, and the field's `values_lanes` runs on it.
             unsafe { self.packet_avx2(field, inputs, samples) }
         }
         #[cfg(not(target_arch = "x86_64"))]
@@ -83,6 +89,8 @@ impl Integrator<'_> {
         // Per lane: the lattice, the first full segment and the end of the full ones, and
         // the full segments' positions base + delta·k, exactly as `composite` sets them up.
         let mut lattices = [None::<Lattice>; LANES];
+        // Does the lane's span end in the shortened last segment (sampled off the lattice)?
+        let mut shortened = [false; LANES];
         let (mut first, mut end) = ([0.0f32; LANES], [0.0f32; LANES]);
         let mut base = [[0.0f32; LANES]; 3];
         let mut delta = [[0.0f32; LANES]; 3];
@@ -91,6 +99,7 @@ impl Integrator<'_> {
             let lattice = Lattice::new(input.length, step, input.offset);
             let range = lattice.segments(input.span);
             (first[i], end[i]) = (range.start as f32, range.end.min(lattice.full) as f32);
+            shortened[i] = range.end > lattice.full;
             let b = input.ray.at(lattice.offset * step);
             let d = input.ray.direction * step;
             for a in 0..3 {
@@ -172,8 +181,7 @@ impl Integrator<'_> {
             };
             // The shortened last segment, off the step lattice: one scalar sample, as the
             // one-ray loop takes it.
-            let range = lattice.segments(input.span);
-            if stopped >> i & 1 == 0 && range.end > lattice.full {
+            if stopped >> i & 1 == 0 && shortened[i] {
                 let (t_last, len) = lattice.sample(lattice.full);
                 let mut cache = (f32::NAN, 0.0);
                 let shader = rays.as_ref().map(|r| &r[i]);

@@ -9,23 +9,7 @@ use crate::shade::RayShader;
 /// Can [`shade8`] stand in for `shader.shade` on this CPU? It needs AVX2 and an integral
 /// shininess (a fractional one goes through `powf`, which has no exact vector twin).
 pub(super) fn available(shader: &RayShader) -> bool {
-    shader.integral_shininess().is_some() && detected()
-}
-
-fn detected() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::sync::OnceLock;
-        static ON: OnceLock<bool> = OnceLock::new();
-        *ON.get_or_init(|| {
-            is_x86_feature_detected!("avx2")
-                && std::env::var_os("VOXCAST_SIMD").is_none_or(|v| v != "off")
-        })
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    shader.integral_shininess().is_some() && crate::sample::simd_enabled()
 }
 
 /// Shades `c[i]` with gradient `(gx[i], gy[i], gz[i])` for every lane, as

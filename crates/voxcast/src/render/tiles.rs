@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::{Frame, Progress, Renderer};
 use crate::accel::DepthBounds;
 use crate::image::Image;
-use crate::integrate::{RayInput, Scratch, LANES};
+use crate::integrate::{Integrator, RayInput, Scratch, LANES};
 use crate::interval::IntervalIterator;
 use crate::sample::Field;
 
@@ -43,7 +43,6 @@ impl Renderer {
                     let (tx, ty) = (tile as u32 % tiles_x, tile as u32 / tiles_x);
                     let (x0, y0) = (tx * TILE, ty * TILE);
                     let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
-                    let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
                     let mut samples = 0u64;
                     let input = |x: u32, y: u32| {
                         let mut input = self.ray_input(x, y)?;
@@ -55,58 +54,33 @@ impl Renderer {
                         }
                         Some(input)
                     };
-                    if packets {
-                        // Eight neighbouring rays (a 4×2 block) at a time, each clipped to the
-                        // stretch from its first to its last occupied block (the cell mask
-                        // skips the empty space between).
+                    let pixels = if packets {
                         let clipped = |x: u32, y: u32| {
                             let mut input = input(x, y)?;
                             input.span = intervals.bounds(&input.ray, input.span)?;
                             Some(input)
                         };
-                        let tw = (x1 - x0) as usize;
-                        pixels.resize(tw * (y1 - y0) as usize, Vec4::ZERO);
-                        let (pw, ph) = PACKET;
-                        for ys in (y0..y1).step_by(ph as usize) {
-                            for xs in (x0..x1).step_by(pw as usize) {
-                                let at = |i: usize| (xs + i as u32 % pw, ys + i as u32 / pw);
-                                let inputs: [Option<RayInput>; LANES] = std::array::from_fn(|i| {
-                                    let (x, y) = at(i);
-                                    if x < x1 && y < y1 {
-                                        clipped(x, y)
-                                    } else {
-                                        None
-                                    }
-                                });
-                                let c = integrator.integrate_packet(field, &inputs, &mut samples);
-                                for (i, c) in c.into_iter().enumerate() {
-                                    let (x, y) = at(i);
-                                    if x < x1 && y < y1 {
-                                        pixels[(y - y0) as usize * tw + (x - x0) as usize] = c;
-                                    }
-                                }
+                        let rect = (x0, y0, x1, y1);
+                        packet_tile(&integrator, field, rect, &clipped, &mut samples)
+                    } else {
+                        let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
+                        for y in y0..y1 {
+                            for x in x0..x1 {
+                                let c = match input(x, y) {
+                                    Some(input) => integrator.integrate(
+                                        field,
+                                        intervals,
+                                        &input,
+                                        scratch,
+                                        &mut samples,
+                                    ),
+                                    None => Vec4::ZERO,
+                                };
+                                pixels.push(c);
                             }
                         }
-                        if let Some(p) = progress {
-                            p(done.fetch_add(1, Ordering::Relaxed) + 1, tiles);
-                        }
-                        return (pixels, samples);
-                    }
-                    for y in y0..y1 {
-                        for x in x0..x1 {
-                            let c = match input(x, y) {
-                                Some(input) => integrator.integrate(
-                                    field,
-                                    intervals,
-                                    &input,
-                                    scratch,
-                                    &mut samples,
-                                ),
-                                None => Vec4::ZERO,
-                            };
-                            pixels.push(c);
-                        }
-                    }
+                        pixels
+                    };
                     if let Some(p) = progress {
                         p(done.fetch_add(1, Ordering::Relaxed) + 1, tiles);
                     }
@@ -128,4 +102,37 @@ impl Renderer {
         }
         Frame { image, samples }
     }
+}
+
+/// The pixels of the tile `(x0, y0, x1, y1)` (row by row), eight rays at a time in packets of
+/// 4×2 pixels, each ray clipped by `input` to the stretch from its first to its last occupied
+/// block (the cell mask skips the empty space between).
+fn packet_tile<F: Field>(
+    integrator: &Integrator,
+    field: &F,
+    (x0, y0, x1, y1): (u32, u32, u32, u32),
+    input: &impl Fn(u32, u32) -> Option<RayInput>,
+    samples: &mut u64,
+) -> Vec<Vec4> {
+    let tw = (x1 - x0) as usize;
+    let mut pixels = vec![Vec4::ZERO; tw * (y1 - y0) as usize];
+    let (pw, ph) = PACKET;
+    for ys in (y0..y1).step_by(ph as usize) {
+        for xs in (x0..x1).step_by(pw as usize) {
+            // Lane i's pixel, when it lies in the tile.
+            let at = |i: usize| {
+                let (x, y) = (xs + i as u32 % pw, ys + i as u32 / pw);
+                (x < x1 && y < y1).then_some((x, y))
+            };
+            let inputs: [Option<RayInput>; LANES] =
+                std::array::from_fn(|i| at(i).and_then(|(x, y)| input(x, y)));
+            let c = integrator.integrate_packet(field, &inputs, samples);
+            for (i, c) in c.into_iter().enumerate() {
+                if let Some((x, y)) = at(i) {
+                    pixels[(y - y0) as usize * tw + (x - x0) as usize] = c;
+                }
+            }
+        }
+    }
+    pixels
 }

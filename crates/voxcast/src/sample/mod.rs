@@ -105,14 +105,8 @@ pub trait Field: Sync {
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn values_lanes(&self, p: [std::arch::x86_64::__m256; 3]) -> std::arch::x86_64::__m256 {
-        use std::arch::x86_64::*;
-        let mut axes = [[0.0f32; 8]; 3];
-        for (a, lanes) in axes.iter_mut().enumerate() {
-            _mm256_storeu_ps(lanes.as_mut_ptr(), p[a]);
-        }
-        let v: [f32; 8] =
-            std::array::from_fn(|i| self.value(Vec3A::new(axes[0][i], axes[1][i], axes[2][i])));
-        _mm256_loadu_ps(v.as_ptr())
+        let v = lane_positions(p).map(|q| self.value(q));
+        std::arch::x86_64::_mm256_loadu_ps(v.as_ptr())
     }
 
     /// The gradients ([`Field::gradient`]) at the positions of the lanes set in `want`
@@ -130,20 +124,8 @@ pub trait Field: Sync {
         want: u32,
         inv_two_spacing: Vec3A,
     ) -> [std::arch::x86_64::__m256; 3] {
-        use std::arch::x86_64::*;
-        let mut axes = [[0.0f32; 8]; 3];
-        for (a, lanes) in axes.iter_mut().enumerate() {
-            _mm256_storeu_ps(lanes.as_mut_ptr(), p[a]);
-        }
-        let mut g = [[0.0f32; 8]; 3];
-        for i in (0..8).filter(|i| want >> i & 1 != 0) {
-            let gi = self.gradient(
-                Vec3A::new(axes[0][i], axes[1][i], axes[2][i]),
-                inv_two_spacing,
-            );
-            (g[0][i], g[1][i], g[2][i]) = (gi.x, gi.y, gi.z);
-        }
-        [0, 1, 2].map(|a| _mm256_loadu_ps(g[a].as_ptr()))
+        let zero = std::arch::x86_64::_mm256_setzero_ps();
+        gradients_where(self, p, want, inv_two_spacing, [zero; 3])
     }
 
     /// The gradient ∇f at `p` by central differences of the reconstruction one voxel either
@@ -218,6 +200,50 @@ pub fn clamp_fast(x: f32, lo: f32, hi: f32) -> f32 {
     {
         x.max(lo).min(hi)
     }
+}
+
+/// The eight positions held in the lanes of `p` (lane i of `p[a]` is coordinate a of
+/// position i).
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(crate) unsafe fn lane_positions(p: [std::arch::x86_64::__m256; 3]) -> [Vec3A; 8] {
+    let mut axes = [[0.0f32; 8]; 3];
+    for (lanes, v) in axes.iter_mut().zip(p) {
+        std::arch::x86_64::_mm256_storeu_ps(lanes.as_mut_ptr(), v);
+    }
+    std::array::from_fn(|i| Vec3A::new(axes[0][i], axes[1][i], axes[2][i]))
+}
+
+/// `gradients` with lane i replaced by `field.gradient` at lane i's position for each bit i
+/// of `lanes` (the one-at-a-time path of [`Field::gradient_lanes`]).
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(crate) unsafe fn gradients_where<F: Field + ?Sized>(
+    field: &F,
+    p: [std::arch::x86_64::__m256; 3],
+    lanes: u32,
+    inv_two_spacing: Vec3A,
+    gradients: [std::arch::x86_64::__m256; 3],
+) -> [std::arch::x86_64::__m256; 3] {
+    use std::arch::x86_64::*;
+    let at = lane_positions(p);
+    let mut g = [[0.0f32; 8]; 3];
+    for (axis, v) in g.iter_mut().zip(gradients) {
+        _mm256_storeu_ps(axis.as_mut_ptr(), v);
+    }
+    for i in (0..8).filter(|i| lanes >> i & 1 != 0) {
+        let gi = field.gradient(at[i], inv_two_spacing);
+        (g[0][i], g[1][i], g[2][i]) = (gi.x, gi.y, gi.z);
+    }
+    g.map(|axis| _mm256_loadu_ps(axis.as_ptr()))
 }
 
 /// Eight-lane AVX2 code may run: the CPU has AVX2 and `VOXCAST_SIMD=off` is not set.

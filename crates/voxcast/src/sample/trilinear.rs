@@ -45,6 +45,16 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
         self
     }
 
+    /// The grid as the vector kernels read it.
+    fn grid(&self) -> super::simd::Grid<'_, T> {
+        super::simd::Grid {
+            data: self.data,
+            stride_y: self.stride_y,
+            stride_z: self.stride_z,
+            limit: self.limit,
+        }
+    }
+
     /// Base index of the cell and the fractions within it.
     #[inline(always)]
     fn locate(&self, p: Vec3A) -> (usize, Vec3A) {
@@ -158,12 +168,7 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn values_lanes(&self, p: [std::arch::x86_64::__m256; 3]) -> std::arch::x86_64::__m256 {
-        let grid = super::simd::Grid {
-            data: self.data,
-            stride_y: self.stride_y,
-            stride_z: self.stride_z,
-            limit: self.limit,
-        };
+        let grid = self.grid();
         // SAFETY: `vector_lanes` (`simd`) holds only where `supported` found AVX2 and this
         // voxel type and length; the strides and limit are this grid's.
         super::simd::trilinear_lanes(&grid, p)
@@ -181,49 +186,27 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
         inv_two_spacing: Vec3A,
     ) -> [std::arch::x86_64::__m256; 3] {
         use std::arch::x86_64::*;
-        let grid = super::simd::Grid {
-            data: self.data,
-            stride_y: self.stride_y,
-            stride_z: self.stride_z,
-            limit: self.limit,
-        };
+        let grid = self.grid();
         // SAFETY: as `values_lanes`.
         let (g, done) = super::simd::gradient_lanes(&grid, p, want, self.dims);
         let scale = |v: __m256, s: f32| _mm256_mul_ps(v, _mm256_set1_ps(s));
-        let mut g = [
+        let g = [
             scale(g[0], inv_two_spacing.x),
             scale(g[1], inv_two_spacing.y),
             scale(g[2], inv_two_spacing.z),
         ];
-        let border = want & !done;
-        if border != 0 {
-            // Cells at the border: the scalar gradient, which clamps.
-            let mut axes = [[0.0f32; 8]; 3];
-            let mut out = [[0.0f32; 8]; 3];
-            for a in 0..3 {
-                _mm256_storeu_ps(axes[a].as_mut_ptr(), p[a]);
-                _mm256_storeu_ps(out[a].as_mut_ptr(), g[a]);
-            }
-            for i in (0..8).filter(|i| border >> i & 1 != 0) {
-                let at = Vec3A::new(axes[0][i], axes[1][i], axes[2][i]);
-                let gi = self.gradient(at, inv_two_spacing);
-                (out[0][i], out[1][i], out[2][i]) = (gi.x, gi.y, gi.z);
-            }
-            g = [0, 1, 2].map(|a| _mm256_loadu_ps(out[a].as_ptr()));
+        // Cells at the border: the scalar gradient, which clamps.
+        match want & !done {
+            0 => g,
+            border => super::gradients_where(self, p, border, inv_two_spacing, g),
         }
-        g
     }
 
     #[inline]
     fn values8(&self, base: Vec3A, delta: Vec3A, k: f32, n: usize) -> [f32; 8] {
         #[cfg(target_arch = "x86_64")]
         if self.simd {
-            let grid = super::simd::Grid {
-                data: self.data,
-                stride_y: self.stride_y,
-                stride_z: self.stride_z,
-                limit: self.limit,
-            };
+            let grid = self.grid();
             // SAFETY: `simd` is set only where `supported` found AVX2 and this voxel type
             // and length; the strides and limit are this grid's, checked in `new`.
             return unsafe { super::simd::trilinear8(&grid, base, delta, k) };
