@@ -138,22 +138,29 @@ impl Integrator<'_> {
             ];
             if mask.is_none_or(|m| m.lanes(p) & lanes != 0) {
                 taken += lanes.count_ones() as u64;
-                let v = field.values_lanes(p);
-                let c = self.lut.lookup_lanes(v);
                 // Lanes past their ray composite nothing: a zero colour and opacity leave
                 // C and T exactly as they are.
-                let mut c = c.map(|ch| _mm256_and_ps(ch, live));
-                if let Some(shading) = &shading {
-                    // Only visible samples pay for a gradient; the others keep a zero one,
-                    // which leaves them as they are.
-                    let visible = _mm256_cmp_ps::<_CMP_GT_OQ>(c[3], _mm256_setzero_ps());
-                    let visible = _mm256_movemask_ps(visible) as u32;
-                    if visible != 0 {
-                        let g = field.gradient_lanes(p, visible, self.inv_two_spacing);
-                        let [r, g, b] = shading.shade(c, g, self.min_gradient);
-                        (c[0], c[1], c[2]) = (r, g, b);
+                let classify = |v| self.lut.lookup_lanes(v).map(|ch| _mm256_and_ps(ch, live));
+                let c = match &shading {
+                    None => classify(field.values_lanes(p)),
+                    Some(shading) => {
+                        // Only visible samples pay for a gradient; the others keep a zero
+                        // one, which leaves them as they are.
+                        let mut c = [_mm256_setzero_ps(); 4];
+                        let pick = |v| {
+                            c = classify(v);
+                            let visible = _mm256_cmp_ps::<_CMP_GT_OQ>(c[3], _mm256_setzero_ps());
+                            _mm256_movemask_ps(visible) as u32
+                        };
+                        let (_, visible, g) =
+                            field.values_gradients_lanes(p, pick, self.inv_two_spacing);
+                        if visible != 0 {
+                            let [r, g, b] = shading.shade(c, g, self.min_gradient);
+                            (c[0], c[1], c[2]) = (r, g, b);
+                        }
+                        c
                     }
-                }
+                };
                 for (sum, ch) in colour.iter_mut().zip(c) {
                     *sum = _mm256_add_ps(*sum, _mm256_mul_ps(ch, transmittance));
                 }

@@ -128,6 +128,35 @@ pub trait Field: Sync {
         gradients_where(self, p, want, inv_two_spacing, [zero; 3])
     }
 
+    /// The values at eight positions (as [`Field::values_lanes`]) and the gradients (as
+    /// [`Field::gradient_lanes`]) of the lanes `pick` chooses from those values: the values,
+    /// the lanes picked and their gradients (zero elsewhere). A filter may share the two's
+    /// work (trilinear hands the cells and their corners on to the gradient).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; a filter that answers `vector_lanes` may ask more of it.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn values_gradients_lanes<P: FnOnce(std::arch::x86_64::__m256) -> u32>(
+        &self,
+        p: [std::arch::x86_64::__m256; 3],
+        pick: P,
+        inv_two_spacing: Vec3A,
+    ) -> (
+        std::arch::x86_64::__m256,
+        u32,
+        [std::arch::x86_64::__m256; 3],
+    ) {
+        let v = self.values_lanes(p);
+        let want = pick(v);
+        let g = match want {
+            0 => [std::arch::x86_64::_mm256_setzero_ps(); 3],
+            _ => self.gradient_lanes(p, want, inv_two_spacing),
+        };
+        (v, want, g)
+    }
+
     /// The gradient ∇f at `p` by central differences of the reconstruction one voxel either
     /// side (eq. 10 up to its sign), per world unit: component a is divided by 2·spacing[a].
     /// For trilinear reconstruction this equals the trilinear interpolation of eq. 10 at the

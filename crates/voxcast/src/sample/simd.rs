@@ -91,18 +91,34 @@ pub(crate) unsafe fn trilinear8<T: Voxel>(
     out
 }
 
-/// Trilinear values at eight positions given per axis (lane i of `p[a]` is coordinate a of
-/// position i), each bit for bit [`super::Field::value`] there.
+/// Eight positions' cells, as [`trilinear_lanes`] and [`gradient_lanes`] both need them:
+/// what the value's reconstruction found is handed on to the gradient, which then gathers
+/// only the 24 voxels of its stencil beyond the cell.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct LaneCells {
+    /// Cell indices per axis (clamped onto the grid, as [`super::cells`]).
+    cell: [std::arch::x86_64::__m256i; 3],
+    /// Fractions within the cell per axis.
+    frac: [std::arch::x86_64::__m256; 3],
+    /// The first corner's voxel index.
+    index: std::arch::x86_64::__m256i,
+    /// The eight corner values, x fastest: `corners[0..4]` on the k plane, `[4..8]` on k + 1.
+    corners: [std::arch::x86_64::__m256; 8],
+}
+
+/// The cells of eight positions given per axis (lane i of `p[a]` is coordinate a of
+/// position i) and their corner values, each as the scalar path finds them.
 ///
 /// # Safety
 /// As [`trilinear8`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-pub(crate) unsafe fn trilinear_lanes<T: Voxel>(
+pub(crate) unsafe fn lane_cells<T: Voxel>(
     grid: &Grid<'_, T>,
     p: [std::arch::x86_64::__m256; 3],
-) -> std::arch::x86_64::__m256 {
+) -> LaneCells {
     use std::arch::x86_64::*;
     let zero = _mm256_setzero_ps();
     // One axis: clamp onto [0, limit] (max first, so NaN lands on 0), truncate.
@@ -123,14 +139,13 @@ pub(crate) unsafe fn trilinear_lanes<T: Voxel>(
         ),
     );
     let at = |o: i32| _mm256_add_epi32(index, _mm256_set1_epi32(o));
-    // The cell's eight corners, x fastest: c[0..4] on the k plane, c[4..8] on k + 1.
     let ptr = grid.data.as_ptr();
     // SAFETY (all gathers): the clamp keeps every lane's cell index at most n − 2 per axis, so
     // index + 1 + sy + sz is at most the last voxel; the caller guarantees the strides and
     // length describe the grid. Pair reads (two 16-bit voxels in one dword) start at a
     // corner with x ≤ nx − 2, so both halves are voxels; the 8-bit path moves any read that
     // would pass the end back inside and shifts the wanted bytes down.
-    let c: [__m256; 8] = match T::TYPE {
+    let corners: [__m256; 8] = match T::TYPE {
         VoxelType::F32 => {
             let p = ptr as *const f32;
             let g = |o: i32| _mm256_i32gather_ps::<4>(p, at(o));
@@ -200,18 +215,61 @@ pub(crate) unsafe fn trilinear_lanes<T: Voxel>(
             [a, b, c2, d, e, f, g, h]
         }
         // `supported` admits no other type.
-        _ => unreachable!("trilinear8 called for {:?}", T::TYPE),
+        _ => unreachable!("lane_cells called for {:?}", T::TYPE),
     };
-    // `blend`: z first, then y, then x, each as lo + (hi − lo)·f.
+    LaneCells {
+        cell: [ix, iy, iz],
+        frac: [fx, fy, fz],
+        index,
+        corners,
+    }
+}
+
+/// `blend`'s lerps lane-wide: z first, then y, then x, each as lo + (hi − lo)·f, on corner
+/// values `c` (x fastest) at fractions `f`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn blend_lanes(
+    c: [std::arch::x86_64::__m256; 8],
+    f: [std::arch::x86_64::__m256; 3],
+) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
     let lerp =
         |a: __m256, b: __m256, f: __m256| _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), f));
-    let m0 = lerp(c[0], c[4], fz);
-    let m1 = lerp(c[1], c[5], fz);
-    let m2 = lerp(c[2], c[6], fz);
-    let m3 = lerp(c[3], c[7], fz);
-    let n0 = lerp(m0, m2, fy);
-    let n1 = lerp(m1, m3, fy);
-    lerp(n0, n1, fx)
+    let m0 = lerp(c[0], c[4], f[2]);
+    let m1 = lerp(c[1], c[5], f[2]);
+    let m2 = lerp(c[2], c[6], f[2]);
+    let m3 = lerp(c[3], c[7], f[2]);
+    let n0 = lerp(m0, m2, f[1]);
+    let n1 = lerp(m1, m3, f[1]);
+    lerp(n0, n1, f[0])
+}
+
+/// The trilinear values of [`lane_cells`]' cells.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(crate) unsafe fn cell_values(cells: &LaneCells) -> std::arch::x86_64::__m256 {
+    blend_lanes(cells.corners, cells.frac)
+}
+
+/// Trilinear values at eight positions given per axis (lane i of `p[a]` is coordinate a of
+/// position i), each bit for bit [`super::Field::value`] there.
+///
+/// # Safety
+/// As [`trilinear8`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(crate) unsafe fn trilinear_lanes<T: Voxel>(
+    grid: &Grid<'_, T>,
+    p: [std::arch::x86_64::__m256; 3],
+) -> std::arch::x86_64::__m256 {
+    cell_values(&lane_cells(grid, p))
 }
 
 /// Central differences of an interior cell's eight corners along x, y and z, as (corners
@@ -312,40 +370,42 @@ pub(crate) unsafe fn corner_differences<T: Voxel>(
     [x, y, z]
 }
 
-/// Gradients at eight positions (lane i of `p[a]` is coordinate a of position i) for the
-/// lanes set in `want` whose cell is interior (every index at least 1 and at most n − 3), as
+/// Gradients at the positions of `cells` (from [`lane_cells`]) for the lanes set in `want`
+/// whose cell is interior (every index at least 1 and at most n − 3), as
 /// [`super::Field::gradient`] computes them there before the spacing: eq. 10 at the cell's
-/// eight corners (differences in the same order) blended with `blend`'s lerps, from 32
-/// gathers. Returns the three axes' unscaled sums and the lanes it filled; the others (not
-/// wanted, or touching the border) hold zero.
+/// eight corners (differences in the same order) blended with `blend`'s lerps. The corners
+/// come from `cells`; only the 24 voxels one beyond them are gathered. Returns the three
+/// axes' unscaled sums and the lanes it filled; the others (not wanted, or touching the
+/// border) hold zero.
 ///
 /// # Safety
-/// As [`trilinear8`].
+/// As [`trilinear8`], and `cells` must come from `lane_cells` on this grid, whose extents
+/// are `dims`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
 pub(crate) unsafe fn gradient_lanes<T: Voxel>(
     grid: &Grid<'_, T>,
-    p: [std::arch::x86_64::__m256; 3],
+    cells: &LaneCells,
     want: u32,
     dims: [usize; 3],
 ) -> ([std::arch::x86_64::__m256; 3], u32) {
     use std::arch::x86_64::*;
     let zero = _mm256_setzero_ps();
-    let axis = |p: __m256, limit: f32, n: usize| {
-        let q = _mm256_min_ps(_mm256_max_ps(p, zero), _mm256_set1_ps(limit));
-        let i = _mm256_cvttps_epi32(q);
-        // 1 ≤ i ≤ n − 3, i.e. 0 < i < n − 2.
-        let inside = _mm256_and_si256(
+    // 1 ≤ i ≤ n − 3, i.e. 0 < i < n − 2.
+    let inside = |i: __m256i, n: usize| {
+        _mm256_and_si256(
             _mm256_cmpgt_epi32(i, _mm256_setzero_si256()),
             _mm256_cmpgt_epi32(_mm256_set1_epi32(n as i32 - 2), i),
-        );
-        (i, _mm256_sub_ps(q, _mm256_cvtepi32_ps(i)), inside)
+        )
     };
-    let (ix, fx, inx) = axis(p[0], grid.limit.x, dims[0]);
-    let (iy, fy, iny) = axis(p[1], grid.limit.y, dims[1]);
-    let (iz, fz, inz) = axis(p[2], grid.limit.z, dims[2]);
-    let interior = _mm256_and_si256(_mm256_and_si256(inx, iny), inz);
+    let interior = _mm256_and_si256(
+        _mm256_and_si256(
+            inside(cells.cell[0], dims[0]),
+            inside(cells.cell[1], dims[1]),
+        ),
+        inside(cells.cell[2], dims[2]),
+    );
     let lanes = want & _mm256_movemask_ps(_mm256_castsi256_ps(interior)) as u32;
     if lanes == 0 {
         return ([zero; 3], 0);
@@ -357,70 +417,85 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
         bits,
     );
     let (sy, sz) = (grid.stride_y as i32, grid.stride_z as i32);
-    let index = _mm256_add_epi32(
-        ix,
-        _mm256_add_epi32(
-            _mm256_mullo_epi32(iy, _mm256_set1_epi32(sy)),
-            _mm256_mullo_epi32(iz, _mm256_set1_epi32(sz)),
-        ),
-    );
+    let index = cells.index;
     let ptr = grid.data.as_ptr();
     // SAFETY (every gather): only interior lanes read, and for an interior cell every voxel
     // of the stencil (at most one beyond the cell's corners per axis) is inside the grid;
     // a 16-bit read takes the voxel after it too, and an 8-bit one the three after it,
     // which for the stencil's last voxels lie in the next row, also inside the grid.
-    let fetch = |o: i32| -> __m256 {
-        let at = _mm256_add_epi32(index, _mm256_set1_epi32(o));
-        match T::TYPE {
-            VoxelType::F32 => _mm256_mask_i32gather_ps::<4>(
-                zero,
-                ptr as *const f32,
-                at,
-                _mm256_castsi256_ps(gate),
-            ),
-            VoxelType::U16 | VoxelType::I16 => {
-                let d = _mm256_mask_i32gather_epi32::<2>(
-                    _mm256_setzero_si256(),
-                    ptr as *const i32,
+    // A macro, not a closure: the gathers must inline into the stencil's straight-line code.
+    macro_rules! fetch {
+        ($o:expr) => {{
+            let at = _mm256_add_epi32(index, _mm256_set1_epi32($o));
+            match T::TYPE {
+                VoxelType::F32 => _mm256_mask_i32gather_ps::<4>(
+                    zero,
+                    ptr as *const f32,
                     at,
-                    gate,
-                );
-                let v = if T::TYPE == VoxelType::I16 {
-                    _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d))
-                } else {
-                    _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d))
-                };
-                _mm256_cvtepi32_ps(v)
+                    _mm256_castsi256_ps(gate),
+                ),
+                VoxelType::U16 | VoxelType::I16 => {
+                    let d = _mm256_mask_i32gather_epi32::<2>(
+                        _mm256_setzero_si256(),
+                        ptr as *const i32,
+                        at,
+                        gate,
+                    );
+                    let v = if T::TYPE == VoxelType::I16 {
+                        _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d))
+                    } else {
+                        _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d))
+                    };
+                    _mm256_cvtepi32_ps(v)
+                }
+                VoxelType::U8 | VoxelType::I8 => {
+                    let d = _mm256_mask_i32gather_epi32::<1>(
+                        _mm256_setzero_si256(),
+                        ptr as *const i32,
+                        at,
+                        gate,
+                    );
+                    let v = if T::TYPE == VoxelType::I8 {
+                        _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d))
+                    } else {
+                        _mm256_and_si256(d, _mm256_set1_epi32(0xff))
+                    };
+                    _mm256_cvtepi32_ps(v)
+                }
+                // `supported` admits no other type.
+                _ => unreachable!("gradient_lanes called for {:?}", T::TYPE),
             }
-            VoxelType::U8 | VoxelType::I8 => {
-                let d = _mm256_mask_i32gather_epi32::<1>(
-                    _mm256_setzero_si256(),
-                    ptr as *const i32,
-                    at,
-                    gate,
-                );
-                let v = if T::TYPE == VoxelType::I8 {
-                    _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d))
-                } else {
-                    _mm256_and_si256(d, _mm256_set1_epi32(0xff))
-                };
-                _mm256_cvtepi32_ps(v)
-            }
-            // `supported` admits no other type.
-            _ => unreachable!("gradient_lanes called for {:?}", T::TYPE),
-        }
+        }};
+    }
+    let c = &cells.corners;
+    // Corner offsets in `blend`'s order (bit 0: x + 1, bit 1: y + 1, bit 2: z + 1).
+    let offset = |corner: usize| {
+        (corner & 1) as i32 + ((corner >> 1) & 1) as i32 * sy + (corner >> 2) as i32 * sz
     };
     let lerp =
         |a: __m256, b: __m256, f: __m256| _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), f));
-    // `blend` of eq. 10 along `step` at the eight corners: z, then y, then x, each corner's
-    // difference taken just before its lerp (few vectors live at once: no spills).
-    let along = |step: i32| {
-        let diff = |c: i32| _mm256_sub_ps(fetch(c + step), fetch(c - step));
-        // Corners (x, y) of the k plane at `c`, of the k + 1 plane at `c + sz`.
-        let z = |c: i32| lerp(diff(c), diff(c + sz), fz);
-        let n0 = lerp(z(0), z(sy), fy);
-        let n1 = lerp(z(1), z(sy + 1), fy);
-        lerp(n0, n1, fx)
+    let f = &cells.frac;
+    // `blend` of eq. 10 along axis `bit` (1, 2, 4 for x, y, z; stride `step`) at the eight
+    // corners: z, then y, then x, each corner's difference v(c + e) − v(c − e) taken just
+    // before its lerp. Of the two voxels one is the neighbouring corner, the other one
+    // step outside the cell.
+    let along = |bit: usize, step: i32| {
+        let diff = |corner: usize| {
+            if corner & bit == 0 {
+                _mm256_sub_ps(c[corner | bit], fetch!(offset(corner) - step))
+            } else {
+                _mm256_sub_ps(fetch!(offset(corner) + step), c[corner & !bit])
+            }
+        };
+        let z = |corner: usize| lerp(diff(corner), diff(corner | 4), f[2]);
+        let n0 = lerp(z(0), z(2), f[1]);
+        let n1 = lerp(z(1), z(3), f[1]);
+        lerp(n0, n1, f[0])
     };
-    ([along(1), along(sy), along(sz)], lanes)
+    // Lanes not filled: the corners are real voxels there, so clear them.
+    let keep = |v: __m256| _mm256_and_ps(v, _mm256_castsi256_ps(gate));
+    (
+        [keep(along(1, 1)), keep(along(2, sy)), keep(along(4, sz))],
+        lanes,
+    )
 }

@@ -445,6 +445,45 @@ fn lanes_match_scalar<T: crate::volume::Voxel>(data: &[T], dims: [usize; 3]) {
             for a in 0..3 {
                 _mm256_storeu_ps(g[a].as_mut_ptr(), gl[a]);
             }
+            // The packets' path: the values, then gradients for the lanes picked from them,
+            // sharing the cells; it must hand back exactly what the two calls give.
+            let mut seen = [0.0f32; 8];
+            let (values, picked, gl2) = f.values_gradients_lanes(
+                p,
+                |values| {
+                    _mm256_storeu_ps(seen.as_mut_ptr(), values);
+                    want
+                },
+                inv,
+            );
+            let mut v2 = [0.0f32; 8];
+            _mm256_storeu_ps(v2.as_mut_ptr(), values);
+            assert_eq!(picked, want);
+            let mut g2 = [[0.0f32; 8]; 3];
+            for a in 0..3 {
+                _mm256_storeu_ps(g2[a].as_mut_ptr(), gl2[a]);
+            }
+            let bits = |x: &[f32]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&v2),
+                bits(&v),
+                "{:?} {dims:?}: shared-cell values",
+                T::TYPE
+            );
+            assert_eq!(
+                bits(&seen),
+                bits(&v),
+                "{:?} {dims:?}: values handed to pick",
+                T::TYPE
+            );
+            for a in 0..3 {
+                assert_eq!(
+                    bits(&g2[a]),
+                    bits(&g[a]),
+                    "{:?} {dims:?}: shared-cell gradient, axis {a}",
+                    T::TYPE
+                );
+            }
         }
         for (i, &p) in chunk.iter().enumerate() {
             let value = f.value(p);

@@ -55,6 +55,37 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
         }
     }
 
+    /// [`Field::gradient_lanes`] at `cells` (found by `lane_cells` at `p`): interior cells
+    /// from the vector stencil, cells at the border from the scalar gradient, which clamps.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, `simd` must hold, and `cells` must be `lane_cells` of this
+    /// grid at `p`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn cell_gradients(
+        &self,
+        grid: &super::simd::Grid<'_, T>,
+        cells: &super::simd::LaneCells,
+        p: [std::arch::x86_64::__m256; 3],
+        want: u32,
+        inv_two_spacing: Vec3A,
+    ) -> [std::arch::x86_64::__m256; 3] {
+        use std::arch::x86_64::*;
+        let (g, done) = super::simd::gradient_lanes(grid, cells, want, self.dims);
+        let scale = |v: __m256, s: f32| _mm256_mul_ps(v, _mm256_set1_ps(s));
+        let g = [
+            scale(g[0], inv_two_spacing.x),
+            scale(g[1], inv_two_spacing.y),
+            scale(g[2], inv_two_spacing.z),
+        ];
+        match want & !done {
+            0 => g,
+            border => super::gradients_where(self, p, border, inv_two_spacing, g),
+        }
+    }
+
     /// Base index of the cell and the fractions within it.
     #[inline(always)]
     fn locate(&self, p: Vec3A) -> (usize, Vec3A) {
@@ -185,21 +216,37 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
         want: u32,
         inv_two_spacing: Vec3A,
     ) -> [std::arch::x86_64::__m256; 3] {
-        use std::arch::x86_64::*;
         let grid = self.grid();
         // SAFETY: as `values_lanes`.
-        let (g, done) = super::simd::gradient_lanes(&grid, p, want, self.dims);
-        let scale = |v: __m256, s: f32| _mm256_mul_ps(v, _mm256_set1_ps(s));
-        let g = [
-            scale(g[0], inv_two_spacing.x),
-            scale(g[1], inv_two_spacing.y),
-            scale(g[2], inv_two_spacing.z),
-        ];
-        // Cells at the border: the scalar gradient, which clamps.
-        match want & !done {
-            0 => g,
-            border => super::gradients_where(self, p, border, inv_two_spacing, g),
-        }
+        let cells = super::simd::lane_cells(&grid, p);
+        self.cell_gradients(&grid, &cells, p, want, inv_two_spacing)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and `vector_lanes` must hold.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn values_gradients_lanes<P: FnOnce(std::arch::x86_64::__m256) -> u32>(
+        &self,
+        p: [std::arch::x86_64::__m256; 3],
+        pick: P,
+        inv_two_spacing: Vec3A,
+    ) -> (
+        std::arch::x86_64::__m256,
+        u32,
+        [std::arch::x86_64::__m256; 3],
+    ) {
+        let grid = self.grid();
+        // SAFETY: as `values_lanes`; the gradient reuses the cells the values found.
+        let cells = super::simd::lane_cells(&grid, p);
+        let v = super::simd::cell_values(&cells);
+        let want = pick(v);
+        let g = match want {
+            0 => [std::arch::x86_64::_mm256_setzero_ps(); 3],
+            _ => self.cell_gradients(&grid, &cells, p, want, inv_two_spacing),
+        };
+        (v, want, g)
     }
 
     #[inline]
