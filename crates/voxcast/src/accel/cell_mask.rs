@@ -88,11 +88,7 @@ impl CellMask {
     pub(crate) unsafe fn lanes(&self, p: [std::arch::x86_64::__m256; 3]) -> u32 {
         use std::arch::x86_64::*;
         if !self.vector {
-            // Sub-block indices past i32 (or the vector path turned off): one at a time.
-            let at = crate::sample::lane_positions(p);
-            return (0..8)
-                .filter(|&i| self.visible(at[i]))
-                .fold(0, |m, i| m | 1 << i);
+            return self.lanes_one_at_a_time(p);
         }
         let zero = _mm256_setzero_ps();
         // As the reconstruction: clamp (max first, so NaN lands on 0), truncate; then the
@@ -123,5 +119,21 @@ impl CellMask {
         );
         let bit = _mm256_srlv_epi32(words, _mm256_and_si256(index, _mm256_set1_epi32(31)));
         _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32::<31>(bit))) as u32
+    }
+
+    /// [`CellMask::lanes`] position by position: sub-block indices past i32, or the vector
+    /// path turned off. Kept out of line so that `lanes` stays small enough to inline.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[cold]
+    #[inline(never)]
+    unsafe fn lanes_one_at_a_time(&self, p: [std::arch::x86_64::__m256; 3]) -> u32 {
+        let at = crate::sample::lane_positions(p);
+        (0..8)
+            .filter(|&i| self.visible(at[i]))
+            .fold(0, |m, i| m | 1 << i)
     }
 }

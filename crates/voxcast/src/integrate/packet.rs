@@ -66,7 +66,12 @@ impl Integrator<'_> {
         #[cfg(target_arch = "x86_64")]
         {
             // SAFETY: AVX2 was detected, and the field's `values_lanes` runs on it.
-            unsafe { self.packet_avx2(field, inputs, samples) }
+            unsafe {
+                match self.shader.is_some() {
+                    true => self.packet_avx2::<F, true>(field, inputs, samples),
+                    false => self.packet_avx2::<F, false>(field, inputs, samples),
+                }
+            }
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
@@ -74,11 +79,13 @@ impl Integrator<'_> {
         }
     }
 
+    /// `integrate_packet`, shaded (`SHADED`, with `self.shader` set) or not.
+    ///
     /// # Safety
     /// The CPU must have AVX2 and `field.vector_lanes()` must hold.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn packet_avx2<F: Field>(
+    unsafe fn packet_avx2<F: Field, const SHADED: bool>(
         &self,
         field: &F,
         inputs: &[Option<RayInput>; LANES],
@@ -126,41 +133,68 @@ impl Integrator<'_> {
         let mut colour = [_mm256_setzero_ps(); 4];
         let mut taken = 0u64;
         let mask: Option<&CellMask> = self.cell_mask;
+        // The front half of a step: the reconstruction and classification of the positions
+        // base + delta·k for the lanes in `live`, or None where no such lane lies in a
+        // visible sub-block. It depends on no compositing, so each step's front is taken
+        // one step ahead, while the step before is shaded and composited: the two chains of
+        // gathers overlap instead of waiting on each other.
+        // (A macro, not a closure: called twice, a closure is not inlined.)
+        macro_rules! front {
+            ($k:expr, $live:expr) => {{
+                let (k, live): (__m256, __m256) = ($k, $live);
+                let lanes = _mm256_movemask_ps(live) as u32;
+                let p = [
+                    _mm256_add_ps(bx, _mm256_mul_ps(dx, k)),
+                    _mm256_add_ps(by, _mm256_mul_ps(dy, k)),
+                    _mm256_add_ps(bz, _mm256_mul_ps(dz, k)),
+                ];
+                if lanes == 0 || mask.is_some_and(|m| m.lanes(p) & lanes == 0) {
+                    None
+                } else {
+                    let sample = match SHADED {
+                        true => field.sample_lanes(p),
+                        false => crate::sample::LaneSample::new(p, field.values_lanes(p)),
+                    };
+                    let c = self.lut.lookup_lanes(sample.values);
+                    Some((sample, c))
+                }
+            }};
+        }
+        let mut ahead = if SHADED { front!(k, live) } else { None };
         loop {
             let lanes = _mm256_movemask_ps(live) as u32;
             if lanes == 0 {
                 break;
             }
-            let p = [
-                _mm256_add_ps(bx, _mm256_mul_ps(dx, k)),
-                _mm256_add_ps(by, _mm256_mul_ps(dy, k)),
-                _mm256_add_ps(bz, _mm256_mul_ps(dz, k)),
-            ];
-            if mask.is_none_or(|m| m.lanes(p) & lanes != 0) {
+            let next = _mm256_add_ps(k, one);
+            let this = if SHADED {
+                // The next step's front for the lanes that reach it unless they terminate
+                // now (a superset of those that will: the cell mask's test stays lossless).
+                let next_live = _mm256_and_ps(live, _mm256_cmp_ps::<_CMP_LT_OQ>(next, end));
+                std::mem::replace(&mut ahead, front!(next, next_live))
+            } else {
+                // Unshaded, a step's chain is short enough for the processor to overlap
+                // steps by itself; carrying a front across costs more than it gains.
+                front!(k, live)
+            };
+            if let Some((sample, c)) = this {
                 taken += lanes.count_ones() as u64;
                 // Lanes past their ray composite nothing: a zero colour and opacity leave
                 // C and T exactly as they are.
-                let classify = |v| self.lut.lookup_lanes(v).map(|ch| _mm256_and_ps(ch, live));
-                let c = match &shading {
-                    None => classify(field.values_lanes(p)),
-                    Some(shading) => {
+                let mut c = c.map(|ch| _mm256_and_ps(ch, live));
+                if SHADED {
+                    if let Some(shading) = &shading {
                         // Only visible samples pay for a gradient; the others keep a zero
                         // one, which leaves them as they are.
-                        let mut c = [_mm256_setzero_ps(); 4];
-                        let pick = |v| {
-                            c = classify(v);
-                            let visible = _mm256_cmp_ps::<_CMP_GT_OQ>(c[3], _mm256_setzero_ps());
-                            _mm256_movemask_ps(visible) as u32
-                        };
-                        let (_, visible, g) =
-                            field.values_gradients_lanes(p, pick, self.inv_two_spacing);
+                        let visible = _mm256_cmp_ps::<_CMP_GT_OQ>(c[3], _mm256_setzero_ps());
+                        let visible = _mm256_movemask_ps(visible) as u32;
                         if visible != 0 {
+                            let g = field.sample_gradients(&sample, visible, self.inv_two_spacing);
                             let [r, g, b] = shading.shade(c, g, self.min_gradient);
                             (c[0], c[1], c[2]) = (r, g, b);
                         }
-                        c
                     }
-                };
+                }
                 for (sum, ch) in colour.iter_mut().zip(c) {
                     *sum = _mm256_add_ps(*sum, _mm256_mul_ps(ch, transmittance));
                 }
@@ -170,7 +204,7 @@ impl Integrator<'_> {
                 stopped = _mm256_or_ps(stopped, done);
                 live = _mm256_andnot_ps(done, live);
             }
-            k = _mm256_add_ps(k, one);
+            k = next;
             live = _mm256_and_ps(live, _mm256_cmp_ps::<_CMP_LT_OQ>(k, end));
         }
         *samples += taken;

@@ -128,33 +128,34 @@ pub trait Field: Sync {
         gradients_where(self, p, want, inv_two_spacing, [zero; 3])
     }
 
-    /// The values at eight positions (as [`Field::values_lanes`]) and the gradients (as
-    /// [`Field::gradient_lanes`]) of the lanes `pick` chooses from those values: the values,
-    /// the lanes picked and their gradients (zero elsewhere). A filter may share the two's
-    /// work (trilinear hands the cells and their corners on to the gradient).
+    /// The values at eight positions (as [`Field::values_lanes`]) with what the filter keeps
+    /// of their reconstruction for [`Field::sample_gradients`] (trilinear: the cells and their
+    /// corners, so the gradient gathers only the stencil beyond them).
     ///
     /// # Safety
     /// The CPU must have AVX2; a filter that answers `vector_lanes` may ask more of it.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn values_gradients_lanes<P: FnOnce(std::arch::x86_64::__m256) -> u32>(
+    unsafe fn sample_lanes(&self, p: [std::arch::x86_64::__m256; 3]) -> LaneSample {
+        LaneSample::new(p, self.values_lanes(p))
+    }
+
+    /// The gradients at a [`LaneSample`]'s positions for the lanes set in `want`, as
+    /// [`Field::gradient_lanes`] there (zero in the other lanes).
+    ///
+    /// # Safety
+    /// As [`Field::sample_lanes`], and `sample` must come from this field's `sample_lanes`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn sample_gradients(
         &self,
-        p: [std::arch::x86_64::__m256; 3],
-        pick: P,
+        sample: &LaneSample,
+        want: u32,
         inv_two_spacing: Vec3A,
-    ) -> (
-        std::arch::x86_64::__m256,
-        u32,
-        [std::arch::x86_64::__m256; 3],
-    ) {
-        let v = self.values_lanes(p);
-        let want = pick(v);
-        let g = match want {
-            0 => [std::arch::x86_64::_mm256_setzero_ps(); 3],
-            _ => self.gradient_lanes(p, want, inv_two_spacing),
-        };
-        (v, want, g)
+    ) -> [std::arch::x86_64::__m256; 3] {
+        self.gradient_lanes(sample.positions, want, inv_two_spacing)
     }
 
     /// The gradient ∇f at `p` by central differences of the reconstruction one voxel either
@@ -167,6 +168,34 @@ pub trait Field: Sync {
         let gy = self.value(p + Vec3A::Y) - self.value(p - Vec3A::Y);
         let gz = self.value(p + Vec3A::Z) - self.value(p - Vec3A::Z);
         Vec3A::new(gx, gy, gz) * inv_two_spacing
+    }
+}
+
+/// Eight positions' reconstruction between their values and their gradients
+/// ([`Field::sample_lanes`], [`Field::sample_gradients`]).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub struct LaneSample {
+    /// The positions (lane i of `positions[a]` is coordinate a of position i).
+    pub positions: [std::arch::x86_64::__m256; 3],
+    /// The reconstructed values.
+    pub values: std::arch::x86_64::__m256,
+    /// Trilinear's cells and corners, handed on to its gradient.
+    cells: Option<simd::LaneCells>,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl LaneSample {
+    /// Values at positions with nothing kept for a gradient (which then starts afresh).
+    pub fn new(
+        positions: [std::arch::x86_64::__m256; 3],
+        values: std::arch::x86_64::__m256,
+    ) -> Self {
+        LaneSample {
+            positions,
+            values,
+            cells: None,
+        }
     }
 }
 

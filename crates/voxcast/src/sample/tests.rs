@@ -445,20 +445,21 @@ fn lanes_match_scalar<T: crate::volume::Voxel>(data: &[T], dims: [usize; 3]) {
             for a in 0..3 {
                 _mm256_storeu_ps(g[a].as_mut_ptr(), gl[a]);
             }
-            // The packets' path: the values, then gradients for the lanes picked from them,
-            // sharing the cells; it must hand back exactly what the two calls give.
-            let mut seen = [0.0f32; 8];
-            let (values, picked, gl2) = f.values_gradients_lanes(
-                p,
-                |values| {
-                    _mm256_storeu_ps(seen.as_mut_ptr(), values);
-                    want
-                },
-                inv,
-            );
+            // The packets' path: the values with their cells kept, then the gradients
+            // from those cells; it must hand back exactly what the two calls give.
+            let sample = f.sample_lanes(p);
+            let (values, gl2) = (sample.values, f.sample_gradients(&sample, want, inv));
+            // And from a sample that kept no cells (found afresh).
+            let bare = crate::sample::LaneSample::new(p, values);
+            let gl3 = f.sample_gradients(&bare, want, inv);
+            for a in 0..3 {
+                let (mut x, mut y) = ([0.0f32; 8], [0.0f32; 8]);
+                _mm256_storeu_ps(x.as_mut_ptr(), gl3[a]);
+                _mm256_storeu_ps(y.as_mut_ptr(), gl2[a]);
+                assert!(x.iter().zip(&y).all(|(a, b)| a.to_bits() == b.to_bits()));
+            }
             let mut v2 = [0.0f32; 8];
             _mm256_storeu_ps(v2.as_mut_ptr(), values);
-            assert_eq!(picked, want);
             let mut g2 = [[0.0f32; 8]; 3];
             for a in 0..3 {
                 _mm256_storeu_ps(g2[a].as_mut_ptr(), gl2[a]);
@@ -468,12 +469,6 @@ fn lanes_match_scalar<T: crate::volume::Voxel>(data: &[T], dims: [usize; 3]) {
                 bits(&v2),
                 bits(&v),
                 "{:?} {dims:?}: shared-cell values",
-                T::TYPE
-            );
-            assert_eq!(
-                bits(&seen),
-                bits(&v),
-                "{:?} {dims:?}: values handed to pick",
                 T::TYPE
             );
             for a in 0..3 {

@@ -227,26 +227,36 @@ impl<T: Voxel> Field for Trilinear<'_, T> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn values_gradients_lanes<P: FnOnce(std::arch::x86_64::__m256) -> u32>(
-        &self,
-        p: [std::arch::x86_64::__m256; 3],
-        pick: P,
-        inv_two_spacing: Vec3A,
-    ) -> (
-        std::arch::x86_64::__m256,
-        u32,
-        [std::arch::x86_64::__m256; 3],
-    ) {
+    unsafe fn sample_lanes(&self, p: [std::arch::x86_64::__m256; 3]) -> super::LaneSample {
         let grid = self.grid();
-        // SAFETY: as `values_lanes`; the gradient reuses the cells the values found.
+        // SAFETY: as `values_lanes`.
         let cells = super::simd::lane_cells(&grid, p);
-        let v = super::simd::cell_values(&cells);
-        let want = pick(v);
-        let g = match want {
-            0 => [std::arch::x86_64::_mm256_setzero_ps(); 3],
-            _ => self.cell_gradients(&grid, &cells, p, want, inv_two_spacing),
+        super::LaneSample {
+            positions: p,
+            values: super::simd::cell_values(&cells),
+            cells: Some(cells),
+        }
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and `vector_lanes` must hold; `sample` must come from this
+    /// field's `sample_lanes`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn sample_gradients(
+        &self,
+        sample: &super::LaneSample,
+        want: u32,
+        inv_two_spacing: Vec3A,
+    ) -> [std::arch::x86_64::__m256; 3] {
+        let grid = self.grid();
+        // SAFETY: as `values_lanes`; the cells are this grid's, found at these positions.
+        let cells = match &sample.cells {
+            Some(cells) => *cells,
+            None => super::simd::lane_cells(&grid, sample.positions),
         };
-        (v, want, g)
+        self.cell_gradients(&grid, &cells, sample.positions, want, inv_two_spacing)
     }
 
     #[inline]
