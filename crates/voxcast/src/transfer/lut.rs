@@ -128,12 +128,30 @@ impl Lut {
             _mm256_set1_ps(self.last),
         );
         let i = _mm256_cvttps_epi32(_mm256_add_ps(x, _mm256_set1_ps(0.5)));
-        // Entry i's channel c is float 4i + c of the table.
-        let i = _mm256_slli_epi32::<2>(i);
+        let mut at = [0u32; 8];
+        _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, i);
+        // Each lane's whole entry in one load, then a transpose: fewer loads and micro-ops
+        // than four gathers of one channel each.
         let p = self.table.as_ptr() as *const f32;
-        // SAFETY: the clamp keeps every index in [0, len − 1], so 4i + 3 is inside the table.
-        let g = |c: i32| _mm256_i32gather_ps::<4>(p, _mm256_add_epi32(i, _mm256_set1_epi32(c)));
-        [g(0), g(1), g(2), g(3)]
+        // SAFETY: the clamp keeps every index in [0, len − 1], so each entry read (four
+        // floats from 4i) is inside the table.
+        let entry = |lane: usize| _mm_loadu_ps(p.add(4 * at[lane] as usize));
+        // Lanes (j, j + 4) side by side: [R G B A | R G B A].
+        let pair = |j: usize| _mm256_set_m128(entry(j + 4), entry(j));
+        let (e0, e1, e2, e3) = (pair(0), pair(1), pair(2), pair(3));
+        // A 4×4 transpose in each half.
+        let t0 = _mm256_unpacklo_ps(e0, e1); // R0 R1 G0 G1 | R4 R5 G4 G5
+        let t1 = _mm256_unpackhi_ps(e0, e1); // B0 B1 A0 A1 | B4 B5 A4 A5
+        let t2 = _mm256_unpacklo_ps(e2, e3); // R2 R3 G2 G3 | R6 R7 G6 G7
+        let t3 = _mm256_unpackhi_ps(e2, e3); // B2 B3 A2 A3 | B6 B7 A6 A7
+        const LOW: i32 = 0b01_00_01_00; // (0, 1 | 0, 1)
+        const HIGH: i32 = 0b11_10_11_10; // (2, 3 | 2, 3)
+        [
+            _mm256_shuffle_ps::<LOW>(t0, t2),
+            _mm256_shuffle_ps::<HIGH>(t0, t2),
+            _mm256_shuffle_ps::<LOW>(t1, t3),
+            _mm256_shuffle_ps::<HIGH>(t1, t3),
+        ]
     }
 
     /// The entry `lookup(v)` reads (for range queries over the table).
