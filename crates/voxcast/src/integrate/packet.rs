@@ -11,6 +11,11 @@
 //! ray's colour is bit-identical to the one-ray loop's. Neighbouring rays also read
 //! neighbouring voxels, so the packet's gathers share cache lines.
 //!
+//! Shaded, a step is two chains of gathers: the values and their table entries, then (for the
+//! visible lanes) the gradient's stencil. The first depends on no compositing, so it is taken
+//! one step ahead ([`Field::sample_lanes`], keeping the cells for [`Field::sample_gradients`]),
+//! and the processor overlaps the next step's value gathers with this step's gradient.
+//!
 //! Empty space: a step at which no live lane lies in a visible sub-block ([`CellMask`]) is
 //! not reconstructed; the lanes' samples there classify to nothing, so dropping them moves
 //! no pixel.
