@@ -478,24 +478,34 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
     // `blend` of eq. 10 along axis `bit` (1, 2, 4 for x, y, z; stride `step`) at the eight
     // corners: z, then y, then x, each corner's difference v(c + e) − v(c − e) taken just
     // before its lerp. Of the two voxels one is the neighbouring corner, the other one
-    // step outside the cell.
-    let along = |bit: usize, step: i32| {
-        let diff = |corner: usize| {
+    // step outside the cell. (Macros, like `fetch`: nested closures around the gathers are
+    // not always inlined, for the 8- and 16-bit types.)
+    macro_rules! diff {
+        ($corner:expr, $bit:expr, $step:expr) => {{
+            let (corner, bit, step): (usize, usize, i32) = ($corner, $bit, $step);
             if corner & bit == 0 {
                 _mm256_sub_ps(c[corner | bit], fetch!(offset(corner) - step))
             } else {
                 _mm256_sub_ps(fetch!(offset(corner) + step), c[corner & !bit])
             }
-        };
-        let z = |corner: usize| lerp(diff(corner), diff(corner | 4), f[2]);
-        let n0 = lerp(z(0), z(2), f[1]);
-        let n1 = lerp(z(1), z(3), f[1]);
-        lerp(n0, n1, f[0])
-    };
+        }};
+    }
+    macro_rules! along {
+        ($bit:expr, $step:expr) => {{
+            let (bit, step): (usize, i32) = ($bit, $step);
+            let z0 = lerp(diff!(0, bit, step), diff!(4, bit, step), f[2]);
+            let z2 = lerp(diff!(2, bit, step), diff!(6, bit, step), f[2]);
+            let n0 = lerp(z0, z2, f[1]);
+            let z1 = lerp(diff!(1, bit, step), diff!(5, bit, step), f[2]);
+            let z3 = lerp(diff!(3, bit, step), diff!(7, bit, step), f[2]);
+            let n1 = lerp(z1, z3, f[1]);
+            lerp(n0, n1, f[0])
+        }};
+    }
     // Lanes not filled: the corners are real voxels there, so clear them.
     let keep = |v: __m256| _mm256_and_ps(v, _mm256_castsi256_ps(gate));
     (
-        [keep(along(1, 1)), keep(along(2, sy)), keep(along(4, sz))],
+        [keep(along!(1, 1)), keep(along!(2, sy)), keep(along!(4, sz))],
         lanes,
     )
 }
