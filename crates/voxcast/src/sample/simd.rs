@@ -480,32 +480,112 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
     // before its lerp. Of the two voxels one is the neighbouring corner, the other one
     // step outside the cell. (Macros, like `fetch`: nested closures around the gathers are
     // not always inlined, for the 8- and 16-bit types.)
-    macro_rules! diff {
-        ($corner:expr, $bit:expr, $step:expr) => {{
-            let (corner, bit, step): (usize, usize, i32) = ($corner, $bit, $step);
-            if corner & bit == 0 {
-                _mm256_sub_ps(c[corner | bit], fetch!(offset(corner) - step))
-            } else {
-                _mm256_sub_ps(fetch!(offset(corner) + step), c[corner & !bit])
+    // Voxels `o` and `o + 1` of the stencil (x-neighbours): one gather for the 8- and
+    // 16-bit types, whose 32-bit elements hold both; two for float32.
+    macro_rules! fetch_pair {
+        ($o:expr) => {{
+            let o: i32 = $o;
+            match T::TYPE {
+                VoxelType::U16 | VoxelType::I16 | VoxelType::U8 | VoxelType::I8 => {
+                    let at = _mm256_add_epi32(index, _mm256_set1_epi32(o));
+                    let wide = T::TYPE == VoxelType::U16 || T::TYPE == VoxelType::I16;
+                    let signed = T::TYPE == VoxelType::I16 || T::TYPE == VoxelType::I8;
+                    // SAFETY: as `fetch`; the pair's second voxel is the stencil's too.
+                    let d = match wide {
+                        true => _mm256_mask_i32gather_epi32::<2>(
+                            _mm256_setzero_si256(),
+                            ptr as *const i32,
+                            at,
+                            gate,
+                        ),
+                        false => _mm256_mask_i32gather_epi32::<1>(
+                            _mm256_setzero_si256(),
+                            ptr as *const i32,
+                            at,
+                            gate,
+                        ),
+                    };
+                    let (lo, hi) = match (wide, signed) {
+                        (true, true) => (
+                            _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d)),
+                            _mm256_srai_epi32::<16>(d),
+                        ),
+                        (true, false) => (
+                            _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d)),
+                            _mm256_srli_epi32::<16>(d),
+                        ),
+                        (false, true) => (
+                            _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d)),
+                            _mm256_srai_epi32::<24>(_mm256_slli_epi32::<16>(d)),
+                        ),
+                        (false, false) => {
+                            let m = _mm256_set1_epi32(0xff);
+                            (
+                                _mm256_and_si256(d, m),
+                                _mm256_and_si256(_mm256_srli_epi32::<8>(d), m),
+                            )
+                        }
+                    };
+                    (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
+                }
+                _ => (fetch!(o), fetch!(o + 1)),
             }
         }};
     }
+    // `blend` of eq. 10 along an axis at the eight corners: z, then y, then x, from each
+    // corner's difference v(c + e) − v(c − e). Of the two voxels one is the neighbouring
+    // corner, the other one step outside the cell: `outer[corner]`. (Macros, like `fetch`:
+    // nested closures around the gathers are not always inlined.)
     macro_rules! along {
-        ($bit:expr, $step:expr) => {{
-            let (bit, step): (usize, i32) = ($bit, $step);
-            let z0 = lerp(diff!(0, bit, step), diff!(4, bit, step), f[2]);
-            let z2 = lerp(diff!(2, bit, step), diff!(6, bit, step), f[2]);
+        ($bit:expr, $outer:expr) => {{
+            let (bit, outer): (usize, [__m256; 8]) = ($bit, $outer);
+            let diff = |corner: usize| match corner & bit {
+                0 => _mm256_sub_ps(c[corner | bit], outer[corner]),
+                _ => _mm256_sub_ps(outer[corner], c[corner & !bit]),
+            };
+            let z0 = lerp(diff(0), diff(4), f[2]);
+            let z2 = lerp(diff(2), diff(6), f[2]);
             let n0 = lerp(z0, z2, f[1]);
-            let z1 = lerp(diff!(1, bit, step), diff!(5, bit, step), f[2]);
-            let z3 = lerp(diff!(3, bit, step), diff!(7, bit, step), f[2]);
+            let z1 = lerp(diff(1), diff(5), f[2]);
+            let z3 = lerp(diff(3), diff(7), f[2]);
             let n1 = lerp(z1, z3, f[1]);
             lerp(n0, n1, f[0])
         }};
     }
+    // x: v(x − 1) beside the x = 0 corners, v(x + 2) beside the x = 1 ones; not neighbours.
+    let x = {
+        let o = |corner: usize| match corner & 1 {
+            0 => offset(corner) - 1,
+            _ => offset(corner) + 1,
+        };
+        let outer = [
+            fetch!(o(0)),
+            fetch!(o(1)),
+            fetch!(o(2)),
+            fetch!(o(3)),
+            fetch!(o(4)),
+            fetch!(o(5)),
+            fetch!(o(6)),
+            fetch!(o(7)),
+        ];
+        along!(1, outer)
+    };
+    // y and z: the outer voxels of corners c and c + 1 (x = 0, 1) are x-neighbours.
+    let beyond = |bit: usize, step: i32| {
+        // Corner pairs (c, c + 1) with c's x bit clear; outside below (− step) or above.
+        let pair = |corner: usize| match corner & bit {
+            0 => offset(corner) - step,
+            _ => offset(corner) + step,
+        };
+        let (a0, a1) = fetch_pair!(pair(0));
+        let (b0, b1) = fetch_pair!(pair(2));
+        let (c0, c1) = fetch_pair!(pair(4));
+        let (d0, d1) = fetch_pair!(pair(6));
+        [a0, a1, b0, b1, c0, c1, d0, d1]
+    };
+    let y = along!(2, beyond(2, sy));
+    let z = along!(4, beyond(4, sz));
     // Lanes not filled: the corners are real voxels there, so clear them.
     let keep = |v: __m256| _mm256_and_ps(v, _mm256_castsi256_ps(gate));
-    (
-        [keep(along!(1, 1)), keep(along!(2, sy)), keep(along!(4, sz))],
-        lanes,
-    )
+    ([keep(x), keep(y), keep(z)], lanes)
 }
