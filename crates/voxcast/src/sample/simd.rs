@@ -423,45 +423,64 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
     // of the stencil (at most one beyond the cell's corners per axis) is inside the grid;
     // a 16-bit read takes the voxel after it too, and an 8-bit one the three after it,
     // which for the stencil's last voxels lie in the next row, also inside the grid.
-    // A macro, not a closure: the gathers must inline into the stencil's straight-line code.
-    macro_rules! fetch {
+    // Voxels `o` and `o + 1` for the 8- and 16-bit types: one gather, whose 32-bit elements
+    // hold both. (Macros, not closures: the gathers must inline into the stencil's
+    // straight-line code, and closures around them are not always inlined.)
+    macro_rules! int_pair {
         ($o:expr) => {{
             let at = _mm256_add_epi32(index, _mm256_set1_epi32($o));
+            let wide = T::TYPE == VoxelType::U16 || T::TYPE == VoxelType::I16;
+            let signed = T::TYPE == VoxelType::I16 || T::TYPE == VoxelType::I8;
+            let d = match wide {
+                true => _mm256_mask_i32gather_epi32::<2>(
+                    _mm256_setzero_si256(),
+                    ptr as *const i32,
+                    at,
+                    gate,
+                ),
+                false => _mm256_mask_i32gather_epi32::<1>(
+                    _mm256_setzero_si256(),
+                    ptr as *const i32,
+                    at,
+                    gate,
+                ),
+            };
+            let (lo, hi) = match (wide, signed) {
+                (true, true) => (
+                    _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d)),
+                    _mm256_srai_epi32::<16>(d),
+                ),
+                (true, false) => (
+                    _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d)),
+                    _mm256_srli_epi32::<16>(d),
+                ),
+                (false, true) => (
+                    _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d)),
+                    _mm256_srai_epi32::<24>(_mm256_slli_epi32::<16>(d)),
+                ),
+                (false, false) => {
+                    let m = _mm256_set1_epi32(0xff);
+                    (
+                        _mm256_and_si256(d, m),
+                        _mm256_and_si256(_mm256_srli_epi32::<8>(d), m),
+                    )
+                }
+            };
+            (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
+        }};
+    }
+    // Voxel `o` of the stencil.
+    macro_rules! fetch {
+        ($o:expr) => {{
+            let o: i32 = $o;
             match T::TYPE {
                 VoxelType::F32 => _mm256_mask_i32gather_ps::<4>(
                     zero,
                     ptr as *const f32,
-                    at,
+                    _mm256_add_epi32(index, _mm256_set1_epi32(o)),
                     _mm256_castsi256_ps(gate),
                 ),
-                VoxelType::U16 | VoxelType::I16 => {
-                    let d = _mm256_mask_i32gather_epi32::<2>(
-                        _mm256_setzero_si256(),
-                        ptr as *const i32,
-                        at,
-                        gate,
-                    );
-                    let v = if T::TYPE == VoxelType::I16 {
-                        _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d))
-                    } else {
-                        _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d))
-                    };
-                    _mm256_cvtepi32_ps(v)
-                }
-                VoxelType::U8 | VoxelType::I8 => {
-                    let d = _mm256_mask_i32gather_epi32::<1>(
-                        _mm256_setzero_si256(),
-                        ptr as *const i32,
-                        at,
-                        gate,
-                    );
-                    let v = if T::TYPE == VoxelType::I8 {
-                        _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d))
-                    } else {
-                        _mm256_and_si256(d, _mm256_set1_epi32(0xff))
-                    };
-                    _mm256_cvtepi32_ps(v)
-                }
+                VoxelType::U16 | VoxelType::I16 | VoxelType::U8 | VoxelType::I8 => int_pair!(o).0,
                 // `supported` admits no other type.
                 _ => unreachable!("gradient_lanes called for {:?}", T::TYPE),
             }
@@ -480,55 +499,14 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
     // before its lerp. Of the two voxels one is the neighbouring corner, the other one
     // step outside the cell. (Macros, like `fetch`: nested closures around the gathers are
     // not always inlined, for the 8- and 16-bit types.)
-    // Voxels `o` and `o + 1` of the stencil (x-neighbours): one gather for the 8- and
-    // 16-bit types, whose 32-bit elements hold both; two for float32.
+    // Voxels `o` and `o + 1` (x-neighbours): one gather for the 8- and 16-bit types, two for
+    // float32.
     macro_rules! fetch_pair {
         ($o:expr) => {{
             let o: i32 = $o;
             match T::TYPE {
-                VoxelType::U16 | VoxelType::I16 | VoxelType::U8 | VoxelType::I8 => {
-                    let at = _mm256_add_epi32(index, _mm256_set1_epi32(o));
-                    let wide = T::TYPE == VoxelType::U16 || T::TYPE == VoxelType::I16;
-                    let signed = T::TYPE == VoxelType::I16 || T::TYPE == VoxelType::I8;
-                    // SAFETY: as `fetch`; the pair's second voxel is the stencil's too.
-                    let d = match wide {
-                        true => _mm256_mask_i32gather_epi32::<2>(
-                            _mm256_setzero_si256(),
-                            ptr as *const i32,
-                            at,
-                            gate,
-                        ),
-                        false => _mm256_mask_i32gather_epi32::<1>(
-                            _mm256_setzero_si256(),
-                            ptr as *const i32,
-                            at,
-                            gate,
-                        ),
-                    };
-                    let (lo, hi) = match (wide, signed) {
-                        (true, true) => (
-                            _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d)),
-                            _mm256_srai_epi32::<16>(d),
-                        ),
-                        (true, false) => (
-                            _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d)),
-                            _mm256_srli_epi32::<16>(d),
-                        ),
-                        (false, true) => (
-                            _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d)),
-                            _mm256_srai_epi32::<24>(_mm256_slli_epi32::<16>(d)),
-                        ),
-                        (false, false) => {
-                            let m = _mm256_set1_epi32(0xff);
-                            (
-                                _mm256_and_si256(d, m),
-                                _mm256_and_si256(_mm256_srli_epi32::<8>(d), m),
-                            )
-                        }
-                    };
-                    (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
-                }
-                _ => (fetch!(o), fetch!(o + 1)),
+                VoxelType::F32 => (fetch!(o), fetch!(o + 1)),
+                _ => int_pair!(o),
             }
         }};
     }
