@@ -491,9 +491,6 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
     let offset = |corner: usize| {
         (corner & 1) as i32 + ((corner >> 1) & 1) as i32 * sy + (corner >> 2) as i32 * sz
     };
-    let lerp =
-        |a: __m256, b: __m256, f: __m256| _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), f));
-    let f = &cells.frac;
     // `blend` of eq. 10 along axis `bit` (1, 2, 4 for x, y, z; stride `step`) at the eight
     // corners: z, then y, then x, each corner's difference v(c + e) − v(c − e) taken just
     // before its lerp. Of the two voxels one is the neighbouring corner, the other one
@@ -510,24 +507,17 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
             }
         }};
     }
-    // `blend` of eq. 10 along an axis at the eight corners: z, then y, then x, from each
-    // corner's difference v(c + e) − v(c − e). Of the two voxels one is the neighbouring
-    // corner, the other one step outside the cell: `outer[corner]`. (Macros, like `fetch`:
-    // nested closures around the gathers are not always inlined.)
+    // `blend` of eq. 10 along an axis at the eight corners, from each corner's difference
+    // v(c + e) − v(c − e): of the two voxels one is the neighbouring corner, the other one
+    // step outside the cell, `outer[corner]`. (A macro, like `fetch`.)
     macro_rules! along {
         ($bit:expr, $outer:expr) => {{
             let (bit, outer): (usize, [__m256; 8]) = ($bit, $outer);
-            let diff = |corner: usize| match corner & bit {
+            let diffs: [__m256; 8] = std::array::from_fn(|corner| match corner & bit {
                 0 => _mm256_sub_ps(c[corner | bit], outer[corner]),
                 _ => _mm256_sub_ps(outer[corner], c[corner & !bit]),
-            };
-            let z0 = lerp(diff(0), diff(4), f[2]);
-            let z2 = lerp(diff(2), diff(6), f[2]);
-            let n0 = lerp(z0, z2, f[1]);
-            let z1 = lerp(diff(1), diff(5), f[2]);
-            let z3 = lerp(diff(3), diff(7), f[2]);
-            let n1 = lerp(z1, z3, f[1]);
-            lerp(n0, n1, f[0])
+            });
+            blend_lanes(diffs, cells.frac)
         }};
     }
     // x: v(x − 1) beside the x = 0 corners, v(x + 2) beside the x = 1 ones; not neighbours.

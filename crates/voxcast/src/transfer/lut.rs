@@ -107,7 +107,7 @@ impl Lut {
     }
 
     /// The entries `lookup` reads for eight values in the lanes of `v`, as four lanes of
-    /// (Rα, Gα, Bα, α): [`Lut::indices8`]'s arithmetic, then gathers.
+    /// (Rα, Gα, Bα, α): [`Lut::indices8`]'s arithmetic, then one load per lane and a transpose.
     ///
     /// # Safety
     /// The CPU must have AVX2.
