@@ -148,7 +148,9 @@ pub(crate) unsafe fn lane_cells<T: Voxel>(
     let corners: [__m256; 8] = match T::TYPE {
         VoxelType::F32 => {
             let p = ptr as *const f32;
-            let g = |o: i32| _mm256_i32gather_ps::<4>(p, at(o));
+            // The offset in the base address, not added to every index: the gather's
+            // addressing takes it for free (a constant) or from one register.
+            let g = |o: i32| _mm256_i32gather_ps::<4>(p.wrapping_offset(o as isize), index);
             [
                 g(0),
                 g(1),
@@ -161,11 +163,12 @@ pub(crate) unsafe fn lane_cells<T: Voxel>(
             ]
         }
         VoxelType::U16 | VoxelType::I16 => {
-            let p = ptr as *const i32;
+            // Voxel `o` as the gathers' base: index i then reads voxels o + i, o + i + 1.
+            let voxel = |o: i32| (ptr as *const u8).wrapping_offset(2 * o as isize) as *const i32;
             let signed = T::TYPE == VoxelType::I16;
             // A dword at voxel `o` holds voxels o (low half) and o + 1 (high half).
             let pair = |o: i32| {
-                let d = _mm256_i32gather_epi32::<2>(p, at(o));
+                let d = _mm256_i32gather_epi32::<2>(voxel(o), index);
                 let (lo, hi) = if signed {
                     (
                         _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d)),
@@ -428,22 +431,17 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
     // straight-line code, and closures around them are not always inlined.)
     macro_rules! int_pair {
         ($o:expr) => {{
-            let at = _mm256_add_epi32(index, _mm256_set1_epi32($o));
+            let o: i32 = $o;
             let wide = T::TYPE == VoxelType::U16 || T::TYPE == VoxelType::I16;
+            // Voxel `o` as the base address (the gathers' addressing adds it for free).
+            let bytes = if wide { 2 * o } else { o };
+            let base = (ptr as *const u8).wrapping_offset(bytes as isize) as *const i32;
             let signed = T::TYPE == VoxelType::I16 || T::TYPE == VoxelType::I8;
             let d = match wide {
-                true => _mm256_mask_i32gather_epi32::<2>(
-                    _mm256_setzero_si256(),
-                    ptr as *const i32,
-                    at,
-                    gate,
-                ),
-                false => _mm256_mask_i32gather_epi32::<1>(
-                    _mm256_setzero_si256(),
-                    ptr as *const i32,
-                    at,
-                    gate,
-                ),
+                true => _mm256_mask_i32gather_epi32::<2>(_mm256_setzero_si256(), base, index, gate),
+                false => {
+                    _mm256_mask_i32gather_epi32::<1>(_mm256_setzero_si256(), base, index, gate)
+                }
             };
             let (lo, hi) = match (wide, signed) {
                 (true, true) => (
@@ -474,10 +472,11 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
         ($o:expr) => {{
             let o: i32 = $o;
             match T::TYPE {
+                // Voxel `o` as the base address (the gathers' addressing adds it for free).
                 VoxelType::F32 => _mm256_mask_i32gather_ps::<4>(
                     zero,
-                    ptr as *const f32,
-                    _mm256_add_epi32(index, _mm256_set1_epi32(o)),
+                    (ptr as *const f32).wrapping_offset(o as isize),
+                    index,
                     _mm256_castsi256_ps(gate),
                 ),
                 VoxelType::U16 | VoxelType::I16 | VoxelType::U8 | VoxelType::I8 => int_pair!(o).0,
