@@ -91,6 +91,40 @@ pub(crate) unsafe fn trilinear8<T: Voxel>(
     out
 }
 
+/// The two voxels in each 32-bit lane of `d` (an integer vector gathered at voxel `o` of a
+/// grid of `T`: voxel o in the low bits, o + 1 above it) as two float vectors, sign- or
+/// zero-extended as `T` is. For the 8- and 16-bit types only. (A macro, not a function: the
+/// gathers' callers must stay straight-line code, and helpers around intrinsics are not always
+/// inlined.)
+#[cfg(target_arch = "x86_64")]
+macro_rules! pair_values {
+    ($d:expr, $t:ty) => {{
+        let d: __m256i = $d;
+        let (lo, hi) = match <$t>::TYPE {
+            VoxelType::I16 => (
+                _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d)),
+                _mm256_srai_epi32::<16>(d),
+            ),
+            VoxelType::U16 => (
+                _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d)),
+                _mm256_srli_epi32::<16>(d),
+            ),
+            VoxelType::I8 => (
+                _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d)),
+                _mm256_srai_epi32::<24>(_mm256_slli_epi32::<16>(d)),
+            ),
+            _ => {
+                let m = _mm256_set1_epi32(0xff);
+                (
+                    _mm256_and_si256(d, m),
+                    _mm256_and_si256(_mm256_srli_epi32::<8>(d), m),
+                )
+            }
+        };
+        (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
+    }};
+}
+
 /// Eight positions' cells, as [`trilinear_lanes`] and [`gradient_lanes`] both need them:
 /// what the value's reconstruction found is handed on to the gradient, which then gathers
 /// only the 24 voxels of its stencil beyond the cell.
@@ -165,23 +199,8 @@ pub(crate) unsafe fn lane_cells<T: Voxel>(
         VoxelType::U16 | VoxelType::I16 => {
             // Voxel `o` as the gathers' base: index i then reads voxels o + i, o + i + 1.
             let voxel = |o: i32| (ptr as *const u8).wrapping_offset(2 * o as isize) as *const i32;
-            let signed = T::TYPE == VoxelType::I16;
             // A dword at voxel `o` holds voxels o (low half) and o + 1 (high half).
-            let pair = |o: i32| {
-                let d = _mm256_i32gather_epi32::<2>(voxel(o), index);
-                let (lo, hi) = if signed {
-                    (
-                        _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d)),
-                        _mm256_srai_epi32::<16>(d),
-                    )
-                } else {
-                    (
-                        _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d)),
-                        _mm256_srli_epi32::<16>(d),
-                    )
-                };
-                (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
-            };
+            let pair = |o: i32| pair_values!(_mm256_i32gather_epi32::<2>(voxel(o), index), T);
             let (a, b) = pair(0);
             let (c2, d) = pair(sy);
             let (e, f) = pair(sz);
@@ -190,26 +209,15 @@ pub(crate) unsafe fn lane_cells<T: Voxel>(
         }
         VoxelType::U8 | VoxelType::I8 => {
             let p = ptr as *const i32;
-            let signed = T::TYPE == VoxelType::I8;
             let last = _mm256_set1_epi32(grid.data.len() as i32 - 4);
             let pair = |o: i32| {
                 let want = at(o);
                 let from = _mm256_min_epi32(want, last);
                 let shift = _mm256_slli_epi32::<3>(_mm256_sub_epi32(want, from));
-                let d = _mm256_srlv_epi32(_mm256_i32gather_epi32::<1>(p, from), shift);
-                let (lo, hi) = if signed {
-                    (
-                        _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d)),
-                        _mm256_srai_epi32::<24>(_mm256_slli_epi32::<16>(d)),
-                    )
-                } else {
-                    let m = _mm256_set1_epi32(0xff);
-                    (
-                        _mm256_and_si256(d, m),
-                        _mm256_and_si256(_mm256_srli_epi32::<8>(d), m),
-                    )
-                };
-                (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
+                pair_values!(
+                    _mm256_srlv_epi32(_mm256_i32gather_epi32::<1>(p, from), shift),
+                    T
+                )
             };
             let (a, b) = pair(0);
             let (c2, d) = pair(sy);
@@ -436,35 +444,12 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
             // Voxel `o` as the base address (the gathers' addressing adds it for free).
             let bytes = if wide { 2 * o } else { o };
             let base = (ptr as *const u8).wrapping_offset(bytes as isize) as *const i32;
-            let signed = T::TYPE == VoxelType::I16 || T::TYPE == VoxelType::I8;
+            let zero = _mm256_setzero_si256();
             let d = match wide {
-                true => _mm256_mask_i32gather_epi32::<2>(_mm256_setzero_si256(), base, index, gate),
-                false => {
-                    _mm256_mask_i32gather_epi32::<1>(_mm256_setzero_si256(), base, index, gate)
-                }
+                true => _mm256_mask_i32gather_epi32::<2>(zero, base, index, gate),
+                false => _mm256_mask_i32gather_epi32::<1>(zero, base, index, gate),
             };
-            let (lo, hi) = match (wide, signed) {
-                (true, true) => (
-                    _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(d)),
-                    _mm256_srai_epi32::<16>(d),
-                ),
-                (true, false) => (
-                    _mm256_srli_epi32::<16>(_mm256_slli_epi32::<16>(d)),
-                    _mm256_srli_epi32::<16>(d),
-                ),
-                (false, true) => (
-                    _mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(d)),
-                    _mm256_srai_epi32::<24>(_mm256_slli_epi32::<16>(d)),
-                ),
-                (false, false) => {
-                    let m = _mm256_set1_epi32(0xff);
-                    (
-                        _mm256_and_si256(d, m),
-                        _mm256_and_si256(_mm256_srli_epi32::<8>(d), m),
-                    )
-                }
-            };
-            (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
+            pair_values!(d, T)
         }};
     }
     // Voxel `o` of the stencil.
@@ -490,11 +475,6 @@ pub(crate) unsafe fn gradient_lanes<T: Voxel>(
     let offset = |corner: usize| {
         (corner & 1) as i32 + ((corner >> 1) & 1) as i32 * sy + (corner >> 2) as i32 * sz
     };
-    // `blend` of eq. 10 along axis `bit` (1, 2, 4 for x, y, z; stride `step`) at the eight
-    // corners: z, then y, then x, each corner's difference v(c + e) − v(c − e) taken just
-    // before its lerp. Of the two voxels one is the neighbouring corner, the other one
-    // step outside the cell. (Macros, like `fetch`: nested closures around the gathers are
-    // not always inlined, for the 8- and 16-bit types.)
     // Voxels `o` and `o + 1` (x-neighbours): one gather for the 8- and 16-bit types, two for
     // float32.
     macro_rules! fetch_pair {
