@@ -137,36 +137,13 @@ fn try_zeroed<T: bytemuck::Zeroable>(n: usize) -> Option<Vec<T>> {
         if p.is_null() {
             None
         } else {
-            advise_huge_pages(p as *mut u8, layout.size());
-            Some(Vec::from_raw_parts(p, n, n))
+            let mut v = Vec::from_raw_parts(p, n, n);
+            // Before the data arrive, while the zeroed pages are still untouched: reading
+            // 150 MB into 4 KiB pages spends about half its time in page faults.
+            voxcast::huge_pages::advise_huge_pages(&mut v);
+            Some(v)
         }
     }
-}
-
-/// Asks Linux to back a large fresh buffer with transparent huge pages (as numpy does for its
-/// arrays): reading 150 MB into 4 KiB pages spends about half its time in page faults. Only
-/// advice: the contents and the lazy zeroing stay as they were, and a refusal changes nothing.
-fn advise_huge_pages(start: *mut u8, len: usize) {
-    #[cfg(target_os = "linux")]
-    {
-        const HUGE: usize = 2 << 20;
-        if len < 2 * HUGE {
-            return;
-        }
-        // madvise wants a page-aligned start; the allocator's header may precede the data.
-        let page = 4096;
-        let first = (start as usize).next_multiple_of(page);
-        let end = start as usize + len;
-        if first < end {
-            // SAFETY: [first, end) lies inside the allocation just made, which this
-            // process owns; MADV_HUGEPAGE does not change its contents.
-            unsafe {
-                libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_HUGEPAGE);
-            }
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = (start, len);
 }
 
 impl Buf {

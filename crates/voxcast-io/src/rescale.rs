@@ -28,7 +28,9 @@ fn int_range(t: VoxelType) -> Option<(f64, f64)> {
 }
 
 fn map<T: Voxel, U: Copy + Send + Sync + 'static>(v: &[T], f: impl Fn(f64) -> U + Sync) -> Vec<U> {
-    v.iter().map(|x| f(x.to_f64())).collect()
+    let mut out = voxcast::huge_pages::vec_with_capacity(v.len());
+    out.extend(v.iter().map(|x| f(x.to_f64())));
+    out
 }
 
 /// Applies `slope`/`intercept` to the data. Returns the data unchanged (and `None`) for the

@@ -138,7 +138,10 @@ fn parallel_map<T: Send + Default + Clone>(
     f: impl Fn(usize, usize, usize) -> T + Sync,
 ) -> Vec<T> {
     let slab = size[0] * size[1];
+    // For the zero defaults of voxel types `vec!` hands out untouched pages, so the advice
+    // lands before the slices fill them.
     let mut out = vec![T::default(); slab * size[2]];
+    crate::huge_pages::advise_huge_pages(&mut out);
     out.par_chunks_mut(slab).enumerate().for_each(|(k, slice)| {
         for j in 0..size[1] {
             for i in 0..size[0] {

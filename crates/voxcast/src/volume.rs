@@ -131,7 +131,8 @@ pub struct Voxels<T: Voxel> {
 }
 
 impl<T: Voxel> Voxels<T> {
-    /// Takes ownership of a vector.
+    /// Takes ownership of a vector (allocate large ones with
+    /// [`crate::huge_pages::vec_with_capacity`] so that gathers from them miss the TLB less).
     pub fn from_vec(v: Vec<T>) -> Self {
         Voxels { owner: Arc::new(v) }
     }

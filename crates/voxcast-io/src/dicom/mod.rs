@@ -777,6 +777,7 @@ fn per_slice_rescale(
     per: usize,
 ) -> (voxcast::VoxelData, Option<crate::Rescale>) {
     let mut out = vec![0f32; data.len()];
+    voxcast::huge_pages::advise_huge_pages(&mut out);
     for (k, (hi, _, _)) in slices.iter().enumerate() {
         let (m, b) = (hs[*hi].slope, hs[*hi].inter);
         for i in k * per..(k + 1) * per {
