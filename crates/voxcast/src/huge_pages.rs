@@ -54,17 +54,61 @@ mod tests {
     use super::*;
 
     #[test]
-    fn advice_keeps_every_value() {
+    fn advice_marks_the_mapping_and_keeps_every_value() {
         let n = 3 * (8 << 20) / 4 + 123;
-        let mut data: Vec<u32> = (0..n as u32).map(|i| i.wrapping_mul(2_654_435_761)).collect();
+        let mut data: Vec<u32> = (0..n as u32)
+            .map(|i| i.wrapping_mul(2_654_435_761))
+            .collect();
         advise_huge_pages(&mut data);
         assert!(data
             .iter()
             .enumerate()
             .all(|(i, &v)| v == (i as u32).wrapping_mul(2_654_435_761)));
+        #[cfg(target_os = "linux")]
+        assert_advised(data.as_ptr() as usize);
         let mut v = vec_with_capacity(n);
         assert!(v.capacity() >= n && v.is_empty());
         v.extend((0..n).map(|i| i as u16));
         assert!(v.iter().enumerate().all(|(i, &x)| x == i as u16));
+        #[cfg(target_os = "linux")]
+        assert_advised(v.as_ptr() as usize);
+    }
+
+    /// The mapping holding `address` carries the huge-page advice (`hg` among its VmFlags in
+    /// /proc/self/smaps) — wherever the kernel has transparent huge pages at all.
+    #[cfg(target_os = "linux")]
+    fn assert_advised(address: usize) {
+        let thp = std::path::Path::new("/sys/kernel/mm/transparent_hugepage/enabled");
+        if !thp.exists() || std::env::var_os("VOXCAST_HUGE_PAGES").is_some_and(|v| v == "0") {
+            eprintln!("no transparent huge pages here (or turned off): advice not checked");
+            return;
+        }
+        let smaps = std::fs::read_to_string("/proc/self/smaps").expect("/proc/self/smaps");
+        let mut inside = false;
+        for line in smaps.lines() {
+            let range = line
+                .split_whitespace()
+                .next()
+                .and_then(|r| r.split_once('-'));
+            // A mapping's header line starts with its address range (`lo-hi`, hexadecimal).
+            if let Some((lo, hi)) = range {
+                if let (Ok(lo), Ok(hi)) =
+                    (usize::from_str_radix(lo, 16), usize::from_str_radix(hi, 16))
+                {
+                    // The advised range starts at the first page boundary past `address`.
+                    let page = address.next_multiple_of(4096);
+                    inside = lo <= page && page < hi;
+                    continue;
+                }
+            }
+            if inside && line.starts_with("VmFlags:") {
+                assert!(
+                    line.split_whitespace().any(|f| f == "hg"),
+                    "buffer at {address:#x} not advised: {line}"
+                );
+                return;
+            }
+        }
+        panic!("no mapping holds {address:#x}");
     }
 }
