@@ -112,9 +112,50 @@ impl Camera {
     /// pixel (x, y), y downwards.
     #[inline]
     pub fn ray(&self, x: f64, y: f64) -> Ray {
+        self.rays().ray(x, y)
+    }
+
+    /// The per-frame constants of [`Camera::ray`], for generating many rays.
+    pub fn rays(&self) -> CameraRays {
         let aspect = self.width as f64 / self.height as f64;
-        let u = (2.0 * x / self.width as f64 - 1.0) * aspect * self.half_height;
-        let v = (1.0 - 2.0 * y / self.height as f64) * self.half_height;
+        let half_width = aspect * self.half_height;
+        CameraRays {
+            eye: self.eye,
+            forward: self.forward,
+            right: self.right,
+            up: self.up,
+            projection: self.projection,
+            u_per_pixel: 2.0 * half_width / self.width as f64,
+            half_width,
+            v_per_pixel: 2.0 * self.half_height / self.height as f64,
+            half_height: self.half_height,
+        }
+    }
+}
+
+/// A camera's rays with the image-plane mapping worked out once, so a ray costs multiplies and
+/// one normalization rather than divisions by the image size.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraRays {
+    eye: DVec3,
+    forward: DVec3,
+    right: DVec3,
+    up: DVec3,
+    projection: Projection,
+    /// Image-plane units per pixel across, and half the plane's width.
+    u_per_pixel: f64,
+    half_width: f64,
+    /// Image-plane units per pixel down, and half the plane's height.
+    v_per_pixel: f64,
+    half_height: f64,
+}
+
+impl CameraRays {
+    /// The ray through image position (`x`, `y`) in pixels, as [`Camera::ray`].
+    #[inline]
+    pub fn ray(&self, x: f64, y: f64) -> Ray {
+        let u = x * self.u_per_pixel - self.half_width;
+        let v = self.half_height - y * self.v_per_pixel;
         match self.projection {
             Projection::Perspective => Ray {
                 origin: self.eye,
@@ -146,6 +187,7 @@ pub fn orbit(direction: DVec3, up: DVec3, azimuth_deg: f64, elevation_deg: f64) 
 
 /// Where a ray meets an axis-aligned box: the entry and exit distances, `None` if it misses.
 /// The entry is clamped to 0 for a ray starting inside.
+#[inline]
 pub fn intersect_box(ray: &Ray, lo: DVec3, hi: DVec3) -> Option<(f64, f64)> {
     let inv = ray.direction.recip();
     let t_a = (lo - ray.origin) * inv;

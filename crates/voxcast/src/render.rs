@@ -9,11 +9,11 @@ use glam::DVec3;
 use crate::accel::{
     DepthBounds, Macrocells, Occupancy, ParcBoxes, Pyramid, PyramidClass, SkipIntervals, Visibility,
 };
-use crate::camera::{intersect_box, orbit, Camera};
+use crate::camera::{orbit, Camera};
 use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::integrate::{GradientOpacity, Integrator, Lossy, RayInput};
-use crate::interval::{IndexRay, Interval, WholeRay};
+use crate::interval::WholeRay;
 use crate::sample::{
     prefilter_bspline, BSplineKernel, CatmullRomKernel, Cubic, Field, Interpolation, Nearest,
     Trilinear,
@@ -386,9 +386,10 @@ impl Renderer {
             return None;
         }
         let margin = self.integrator().step;
+        let rays = PixelRays::new(self);
         Some(self.pool.install(|| {
             DepthBounds::build(boxes, c, lo, DVec3::from(grid.spacing), margin, |x, y| {
-                self.ray_input(x, y).map(|input| (input.ray, input.length))
+                rays.input(x, y).map(|(input, _)| (input.ray, input.length))
             })
         }))
     }
@@ -414,37 +415,13 @@ impl Renderer {
     /// The per-pixel ray input: entry, length, view and sample offset; `None` when the ray
     /// misses the volume.
     pub fn ray_input(&self, x: u32, y: u32) -> Option<RayInput> {
-        let ray = self.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
-        let grid = self.volume.grid();
-        let (lo, hi) = grid.bounds();
-        let (t0, t1) = intersect_box(&ray, lo, hi)?;
-        let spacing = DVec3::from(grid.spacing);
-        let entry = ray.origin + ray.direction * t0;
-        let origin = ((entry - lo) / spacing).as_vec3a();
-        let direction = (ray.direction / spacing).as_vec3a();
-        let r = &self.scene.render;
-        let offset = self.sample_offset(x, y);
-        let length = (t1 - t0) as f32;
-        Some(RayInput {
-            ray: IndexRay { origin, direction },
-            length,
-            span: Interval {
-                t0: 0.0,
-                t1: length,
-            },
-            view: ray.direction.as_vec3a(),
-            offset,
-            random: r.seed ^ ((x as u64) << 32 | y as u64).wrapping_mul(0xd1b5_4a32_d192_ed03),
-        })
+        PixelRays::new(self).input(x, y).map(|(input, _)| input)
     }
 
     /// The distance along pixel (x, y)'s ray, from the eye, of the first crossing of the iso
     /// value (isosurface scenes), or `None`.
     pub fn first_hit(&self, x: u32, y: u32) -> Option<f64> {
-        let input = self.ray_input(x, y)?;
-        let ray = self.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
-        let (lo, hi) = self.volume.grid().bounds();
-        let (t0, _) = intersect_box(&ray, lo, hi)?;
+        let (input, t0) = PixelRays::new(self).input(x, y)?;
         let hit = with_field!(self, |field| self
             .integrator()
             .first_hit(field, &WholeRay, &input))?;
@@ -627,7 +604,10 @@ fn jitter(seed: u64, x: u32, y: u32) -> f32 {
     (z >> 40) as f32 / (1u64 << 24) as f32
 }
 
+mod rays;
 mod tiles;
+
+use rays::PixelRays;
 
 #[cfg(test)]
 mod tests;

@@ -18,6 +18,43 @@ pub struct SkipIntervals<'a> {
     pub margin: f32,
 }
 
+/// A ray as the walk uses it: with each axis's reciprocal direction worked out once, so
+/// crossing a face costs a multiply, not a division. An axis the ray runs parallel to (or
+/// nearly: a reciprocal past f32's range) has no faces to cross.
+struct WalkRay<'a> {
+    ray: &'a IndexRay,
+    /// 1 / direction per axis, 0 where the ray never crosses that axis's faces.
+    inv: [f32; 3],
+}
+
+impl<'a> WalkRay<'a> {
+    fn new(ray: &'a IndexRay) -> WalkRay<'a> {
+        let inv = [0, 1, 2].map(|a| {
+            let r = 1.0 / ray.direction[a];
+            if r.is_finite() {
+                r
+            } else {
+                0.0
+            }
+        });
+        WalkRay { ray, inv }
+    }
+
+    /// The walk along the opposite direction (the reciprocals negate exactly).
+    fn reversed(&self, ray: &'a IndexRay) -> WalkRay<'a> {
+        WalkRay {
+            ray,
+            inv: self.inv.map(|r| -r),
+        }
+    }
+
+    /// The distance from `t` (where the ray is at `p[axis]`) to the plane `axis = bound`.
+    #[inline(always)]
+    fn to_plane(&self, t: f32, p: f32, axis: usize, bound: f32) -> f32 {
+        t + (bound - p) * self.inv[axis]
+    }
+}
+
 /// The DDA's state at one block: its coordinates and the distances to the next face per axis.
 struct Walker {
     cell: [i64; 3],
@@ -28,9 +65,9 @@ struct Walker {
 
 impl Walker {
     /// Starts the walk at distance `t` along `ray`.
-    fn at(ray: &IndexRay, t: f32, blocks: [usize; 3]) -> Walker {
+    fn at(ray: &WalkRay, t: f32, blocks: [usize; 3]) -> Walker {
         let b = BLOCK as f32;
-        let p = ray.at(t);
+        let p = ray.ray.at(t);
         let mut w = Walker {
             cell: [0; 3],
             step: [0; 3],
@@ -40,37 +77,37 @@ impl Walker {
         for a in 0..3 {
             // Truncation, not floor (a libm call without SSE4.1): they differ only below 0,
             // which the clamp sends to block 0 either way.
-            let c = ((p[a] / b) as i64).clamp(0, blocks[a] as i64 - 1);
+            let c = ((p[a] * (1.0 / b)) as i64).clamp(0, blocks[a] as i64 - 1);
             w.cell[a] = c;
-            let d = ray.direction[a];
-            if d > 0.0 {
+            let r = ray.inv[a];
+            if r > 0.0 {
                 w.step[a] = 1;
-                w.t_delta[a] = b / d;
-                w.t_max[a] = t + ((c + 1) as f32 * b - p[a]) / d;
-            } else if d < 0.0 {
+                w.t_delta[a] = b * r;
+                w.t_max[a] = ray.to_plane(t, p[a], a, (c + 1) as f32 * b);
+            } else if r < 0.0 {
                 w.step[a] = -1;
-                w.t_delta[a] = -b / d;
-                w.t_max[a] = t + (c as f32 * b - p[a]) / d;
+                w.t_delta[a] = -b * r;
+                w.t_max[a] = ray.to_plane(t, p[a], a, c as f32 * b);
             }
         }
         w
     }
 
     /// Where the ray leaves the cube of blocks within `radius` (Chebyshev) of the current one.
-    fn cube_exit(&self, ray: &IndexRay, t: f32, radius: i64) -> f32 {
+    fn cube_exit(&self, ray: &WalkRay, t: f32, radius: i64) -> f32 {
         let b = BLOCK as f32;
-        let p = ray.at(t);
+        let p = ray.ray.at(t);
         let mut exit = f32::INFINITY;
         for a in 0..3 {
-            let d = ray.direction[a];
-            let bound = if d > 0.0 {
+            let r = ray.inv[a];
+            let bound = if r > 0.0 {
                 (self.cell[a] + radius + 1) as f32 * b
-            } else if d < 0.0 {
+            } else if r < 0.0 {
                 (self.cell[a] - radius) as f32 * b
             } else {
                 continue;
             };
-            exit = exit.min(t + (bound - p[a]) / d);
+            exit = exit.min(ray.to_plane(t, p[a], a, bound));
         }
         exit
     }
@@ -83,7 +120,7 @@ impl IntervalIterator for SkipIntervals<'_> {
     /// reversed walk rounds its block faces differently from the forward one by a few ulps,
     /// which a hundredth of the margin covers.
     fn bounds(&self, ray: &IndexRay, span: Interval) -> Option<Interval> {
-        let first = |ray: &IndexRay, span: Interval| {
+        let first = |ray: &WalkRay, span: Interval| {
             let mut t0 = None;
             let _ = self.runs(ray, span, true, |iv| {
                 t0 = Some(iv.t0);
@@ -91,11 +128,13 @@ impl IntervalIterator for SkipIntervals<'_> {
             });
             t0
         };
-        let t0 = first(ray, span)?;
+        let forward = WalkRay::new(ray);
+        let t0 = first(&forward, span)?;
         let back = IndexRay {
             origin: ray.at(span.t1),
             direction: -ray.direction,
         };
+        let back = forward.reversed(&back);
         let length = span.t1 - span.t0;
         // A hundredth of the margin more covers the reversed walk's rounding, so the bounds
         // hold every stretch exactly as the forward walk hands it out.
@@ -118,7 +157,7 @@ impl IntervalIterator for SkipIntervals<'_> {
         span: Interval,
         visit: V,
     ) -> ControlFlow<()> {
-        self.runs(ray, span, false, visit)
+        self.runs(&WalkRay::new(ray), span, false, visit)
     }
 }
 
@@ -129,7 +168,7 @@ impl SkipIntervals<'_> {
     #[inline]
     fn runs<V: FnMut(Interval) -> ControlFlow<()>>(
         &self,
-        ray: &IndexRay,
+        walk: &WalkRay,
         span: Interval,
         first_only: bool,
         mut visit: V,
@@ -156,8 +195,9 @@ impl SkipIntervals<'_> {
                 },
             }
         };
+        let ray = walk.ray;
         let mut t = span.t0;
-        let mut w = Walker::at(ray, t, blocks);
+        let mut w = Walker::at(walk, t, blocks);
         let mut run: Option<f32> = None;
         // A stretch from `t` on is (in)visible: open or close the current run.
         let mut mark =
@@ -195,9 +235,9 @@ impl SkipIntervals<'_> {
                 for a in 0..3 {
                     let mid = (2 * w.cell[a] + 1) as f32 * sub;
                     s[a] = (p[a] >= mid) as usize;
-                    let d = ray.direction[a];
-                    if (s[a] == 0 && d > 0.0) || (s[a] == 1 && d < 0.0) {
-                        cross[a] = t + (mid - p[a]) / d;
+                    let r = walk.inv[a];
+                    if (s[a] == 0 && r > 0.0) || (s[a] == 1 && r < 0.0) {
+                        cross[a] = walk.to_plane(t, p[a], a, mid);
                     }
                 }
                 let mut ts = t;
@@ -224,13 +264,13 @@ impl SkipIntervals<'_> {
                 if distance >= 2 {
                     // Proximity cloud: every block within distance − 1 is empty, so the ray
                     // may leave that whole cube at once.
-                    let exit = w.cube_exit(ray, t, distance as i64 - 1);
+                    let exit = w.cube_exit(walk, t, distance as i64 - 1);
                     if exit >= span.t1 {
                         break;
                     }
                     if exit > t {
                         t = exit;
-                        w = Walker::at(ray, t, blocks);
+                        w = Walker::at(walk, t, blocks);
                         continue;
                     }
                 }

@@ -1,12 +1,12 @@
 //! A frame in tiles over the thread pool: each tile's rays one at a time, or eight at a time
 //! (4×2-pixel packets) where the integrator can take them.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use glam::Vec4;
-use rayon::prelude::*;
 
-use super::{Frame, Progress, Renderer};
+use super::{Frame, PixelRays, Progress, Renderer};
 use crate::accel::DepthBounds;
 use crate::image::Image;
 use crate::integrate::{Integrator, RayInput, Scratch, LANES};
@@ -23,6 +23,12 @@ const PACKET: (u32, u32) = (4, 2);
 
 impl Renderer {
     /// Renders a frame with `field` and `intervals`, rays clipped to PARC's `bounds`.
+    ///
+    /// The pool's threads claim tiles one at a time, in rows, from a shared counter: a
+    /// thread that finishes early takes the next tile rather than waiting at the end for the
+    /// other's share (rayon's halving of the range left 5–12% of a two-thread frame idle on
+    /// ml256-shaded), and consecutive tiles stay neighbours in the volume. Each tile's pixels
+    /// go straight into their rows of the image, so no serial pass assembles it.
     pub(super) fn render_with<F: Field, I: IntervalIterator>(
         &self,
         field: &F,
@@ -35,83 +41,101 @@ impl Renderer {
         let tiles = (tiles_x * h.div_ceil(TILE)) as usize;
         let integrator = self.integrator();
         let packets = self.packets && integrator.packets(field);
+        let rays = PixelRays::new(self);
+        let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
-        let rendered: Vec<(Vec<Vec4>, u64)> = self.pool.install(|| {
-            (0..tiles)
-                .into_par_iter()
-                .map_init(Scratch::default, |scratch, tile| {
-                    let (tx, ty) = (tile as u32 % tiles_x, tile as u32 / tiles_x);
-                    let (x0, y0) = (tx * TILE, ty * TILE);
-                    let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
-                    let mut samples = 0u64;
-                    let input = |x: u32, y: u32| {
-                        let mut input = self.ray_input(x, y)?;
-                        if let Some(b) = bounds {
-                            input.span = b.span(x, y, input.length);
-                            if !(input.span.t0 < input.span.t1) {
-                                return None;
-                            }
+        let total = AtomicU64::new(0);
+        let mut image = Image::new(w, h);
+        // A band of TILE rows per lock: tiles of one band copy their rows in turn, briefly.
+        let bands: Vec<Mutex<&mut [Vec4]>> = image
+            .pixels
+            .chunks_mut((w * TILE) as usize)
+            .map(Mutex::new)
+            .collect();
+        self.pool.broadcast(|_| {
+            let mut scratch = Scratch::default();
+            loop {
+                let tile = next.fetch_add(1, Ordering::Relaxed) as u32;
+                if tile as usize >= tiles {
+                    break;
+                }
+                let (tx, ty) = (tile % tiles_x, tile / tiles_x);
+                let (x0, y0) = (tx * TILE, ty * TILE);
+                let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+                let mut samples = 0u64;
+                let input = |x: u32, y: u32| {
+                    let (mut input, _) = rays.input(x, y)?;
+                    if let Some(b) = bounds {
+                        input.span = b.span(x, y, input.length);
+                        if !(input.span.t0 < input.span.t1) {
+                            return None;
                         }
+                    }
+                    Some(input)
+                };
+                let pixels = if packets {
+                    let clip = |mut input: RayInput| {
+                        input.span = intervals.bounds(&input.ray, input.span)?;
                         Some(input)
                     };
-                    let pixels = if packets {
-                        let clipped = |x: u32, y: u32| {
-                            let mut input = input(x, y)?;
-                            input.span = intervals.bounds(&input.ray, input.span)?;
-                            Some(input)
-                        };
-                        let rect = (x0, y0, x1, y1);
-                        packet_tile(&integrator, field, rect, &clipped, &mut samples)
-                    } else {
-                        let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
-                        for y in y0..y1 {
-                            for x in x0..x1 {
-                                let c = match input(x, y) {
-                                    Some(input) => integrator.integrate(
-                                        field,
-                                        intervals,
-                                        &input,
-                                        scratch,
-                                        &mut samples,
-                                    ),
-                                    None => Vec4::ZERO,
-                                };
-                                pixels.push(c);
-                            }
+                    let rect = (x0, y0, x1, y1);
+                    packet_tile(&integrator, field, rect, (&input, &clip), &mut samples)
+                } else {
+                    let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
+                    for y in y0..y1 {
+                        for x in x0..x1 {
+                            let c = match input(x, y) {
+                                Some(input) => integrator.integrate(
+                                    field,
+                                    intervals,
+                                    &input,
+                                    &mut scratch,
+                                    &mut samples,
+                                ),
+                                None => Vec4::ZERO,
+                            };
+                            pixels.push(c);
                         }
-                        pixels
-                    };
-                    if let Some(p) = progress {
-                        p(done.fetch_add(1, Ordering::Relaxed) + 1, tiles);
                     }
-                    (pixels, samples)
-                })
-                .collect()
-        });
-        let mut image = Image::new(w, h);
-        let mut samples = 0;
-        for (tile, (pixels, n)) in rendered.into_iter().enumerate() {
-            samples += n;
-            let (tx, ty) = (tile as u32 % tiles_x, tile as u32 / tiles_x);
-            let (x0, y0) = (tx * TILE, ty * TILE);
-            let tw = (x0 + TILE).min(w) - x0;
-            for (r, row) in pixels.chunks(tw as usize).enumerate() {
-                let start = ((y0 + r as u32) * w + x0) as usize;
-                image.pixels[start..start + tw as usize].copy_from_slice(row);
+                    pixels
+                };
+                {
+                    // A poisoned band only means another tile's thread panicked, and that
+                    // panic ends the frame anyway.
+                    let mut band = bands[ty as usize]
+                        .lock()
+                        .unwrap_or_else(|poisoned| poisoned.into_inner());
+                    let tw = (x1 - x0) as usize;
+                    for (r, row) in pixels.chunks(tw).enumerate() {
+                        let start = r * w as usize + x0 as usize;
+                        band[start..start + tw].copy_from_slice(row);
+                    }
+                }
+                total.fetch_add(samples, Ordering::Relaxed);
+                if let Some(p) = progress {
+                    p(done.fetch_add(1, Ordering::Relaxed) + 1, tiles);
+                }
             }
+        });
+        drop(bands);
+        Frame {
+            image,
+            samples: total.into_inner(),
         }
-        Frame { image, samples }
     }
 }
 
 /// The pixels of the tile `(x0, y0, x1, y1)` (row by row), eight rays at a time in packets of
-/// 4×2 pixels, each ray clipped by `input` to the stretch from its first to its last occupied
-/// block (the cell mask skips the empty space between).
+/// 4×2 pixels, each ray from `input` clipped by `clip` to the stretch from its first to its
+/// last occupied block (the cell mask skips the empty space between).
 fn packet_tile<F: Field>(
     integrator: &Integrator,
     field: &F,
     (x0, y0, x1, y1): (u32, u32, u32, u32),
-    input: &impl Fn(u32, u32) -> Option<RayInput>,
+    (input, clip): (
+        &impl Fn(u32, u32) -> Option<RayInput>,
+        &impl Fn(RayInput) -> Option<RayInput>,
+    ),
     samples: &mut u64,
 ) -> Vec<Vec4> {
     let tw = (x1 - x0) as usize;
@@ -124,8 +148,11 @@ fn packet_tile<F: Field>(
                 let (x, y) = (xs + i as u32 % pw, ys + i as u32 / pw);
                 (x < x1 && y < y1).then_some((x, y))
             };
+            // All eight rays first, then their walks: the rays' arithmetic chains are
+            // independent and overlap, which the walks' branches between them would prevent.
             let inputs: [Option<RayInput>; LANES] =
                 std::array::from_fn(|i| at(i).and_then(|(x, y)| input(x, y)));
+            let inputs = inputs.map(|input| input.and_then(clip));
             let c = integrator.integrate_packet(field, &inputs, samples);
             for (i, c) in c.into_iter().enumerate() {
                 if let Some((x, y)) = at(i) {

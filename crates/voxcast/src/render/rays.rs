@@ -1,0 +1,84 @@
+//! The rays of a frame: each pixel's camera ray clipped to the volume's box and carried into
+//! index space, with what stays fixed over the frame (the image plane, the box, the spacing)
+//! worked out once.
+
+use glam::DVec3;
+
+use super::Renderer;
+use crate::camera::{intersect_box, CameraRays, Ray};
+use crate::integrate::RayInput;
+use crate::interval::{IndexRay, Interval};
+
+/// A frame's per-pixel [`RayInput`]s: every ray meets the same box, in the same grid.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PixelRays {
+    camera: CameraRays,
+    /// The grid's first point (the box's low corner) in world space.
+    lo: DVec3,
+    /// The box's extent, last grid point minus first.
+    extent: DVec3,
+    /// Index units per world unit, per axis.
+    inv_spacing: DVec3,
+    /// Per-pixel sample offsets (`Some(seed)`) or the fixed 0.5.
+    jitter: Option<u64>,
+    /// The scene's seed, from which each ray's random stream is drawn.
+    seed: u64,
+}
+
+impl PixelRays {
+    /// The rays of `renderer`'s current view.
+    pub(crate) fn new(renderer: &Renderer) -> PixelRays {
+        let grid = renderer.volume.grid();
+        let (lo, hi) = grid.bounds();
+        let r = &renderer.scene.render;
+        PixelRays {
+            camera: renderer.camera.rays(),
+            lo,
+            extent: hi - lo,
+            inv_spacing: DVec3::from(grid.spacing).recip(),
+            jitter: r.jitter.then_some(r.seed),
+            seed: r.seed,
+        }
+    }
+
+    /// The world ray through the centre of pixel (x, y).
+    #[inline]
+    fn world(&self, x: u32, y: u32) -> Ray {
+        self.camera.ray(x as f64 + 0.5, y as f64 + 0.5)
+    }
+
+    /// Pixel (x, y)'s ray input, and the world distance from the eye to its entry; `None`
+    /// when the ray misses the volume.
+    #[inline(always)]
+    pub(crate) fn input(&self, x: u32, y: u32) -> Option<(RayInput, f64)> {
+        let ray = self.world(x, y);
+        // The slab test relative to the low corner, so the box is [0, extent].
+        let from_lo = ray.origin - self.lo;
+        let relative = Ray {
+            origin: from_lo,
+            direction: ray.direction,
+        };
+        let (t0, t1) = intersect_box(&relative, DVec3::ZERO, self.extent)?;
+        let entry = from_lo + ray.direction * t0;
+        let length = (t1 - t0) as f32;
+        let offset = match self.jitter {
+            Some(seed) => super::jitter(seed, x, y),
+            None => 0.5,
+        };
+        let input = RayInput {
+            ray: IndexRay {
+                origin: (entry * self.inv_spacing).as_vec3a(),
+                direction: (ray.direction * self.inv_spacing).as_vec3a(),
+            },
+            length,
+            span: Interval {
+                t0: 0.0,
+                t1: length,
+            },
+            view: ray.direction.as_vec3a(),
+            offset,
+            random: self.seed ^ ((x as u64) << 32 | y as u64).wrapping_mul(0xd1b5_4a32_d192_ed03),
+        };
+        Some((input, t0))
+    }
+}
