@@ -10,7 +10,7 @@ use super::{Frame, PixelRays, Progress, Renderer};
 use crate::accel::DepthBounds;
 use crate::image::Image;
 use crate::integrate::{Integrator, RayInput, Scratch, LANES};
-use crate::interval::IntervalIterator;
+use crate::interval::{IndexRay, Interval, IntervalIterator};
 use crate::sample::Field;
 
 /// Tile edge in pixels: 256 tiles for a 512² image balance the threads; 32 measured 2–3%
@@ -74,10 +74,7 @@ impl Renderer {
                     Some(input)
                 };
                 let pixels = if packets {
-                    let clip = |mut input: RayInput| {
-                        input.span = intervals.bounds(&input.ray, input.span)?;
-                        Some(input)
-                    };
+                    let clip = |ray: &IndexRay, span: Interval| intervals.bounds(ray, span);
                     let rect = (x0, y0, x1, y1);
                     packet_tile(&integrator, field, rect, (&input, &clip), &mut samples)
                 } else {
@@ -126,21 +123,22 @@ impl Renderer {
 }
 
 /// The pixels of the tile `(x0, y0, x1, y1)` (row by row), eight rays at a time in packets of
-/// 4×2 pixels, each ray from `input` clipped by `clip` to the stretch from its first to its
-/// last occupied block (the cell mask skips the empty space between).
+/// 4×2 pixels, each ray from `input` clipped by `clip` to the stretch of its span from its
+/// first to its last occupied block (the cell mask skips the empty space between).
 fn packet_tile<F: Field>(
     integrator: &Integrator,
     field: &F,
     (x0, y0, x1, y1): (u32, u32, u32, u32),
     (input, clip): (
         &impl Fn(u32, u32) -> Option<RayInput>,
-        &impl Fn(RayInput) -> Option<RayInput>,
+        &impl Fn(&IndexRay, Interval) -> Option<Interval>,
     ),
     samples: &mut u64,
 ) -> Vec<Vec4> {
     let tw = (x1 - x0) as usize;
     let mut pixels = vec![Vec4::ZERO; tw * (y1 - y0) as usize];
     let (pw, ph) = PACKET;
+    let mut inputs: [Option<RayInput>; LANES] = [None; LANES];
     for ys in (y0..y1).step_by(ph as usize) {
         for xs in (x0..x1).step_by(pw as usize) {
             // Lane i's pixel, when it lies in the tile.
@@ -150,9 +148,19 @@ fn packet_tile<F: Field>(
             };
             // All eight rays first, then their walks: the rays' arithmetic chains are
             // independent and overlap, which the walks' branches between them would prevent.
-            let inputs: [Option<RayInput>; LANES] =
-                std::array::from_fn(|i| at(i).and_then(|(x, y)| input(x, y)));
-            let inputs = inputs.map(|input| input.and_then(clip));
+            // Filled and clipped in place: a packet's inputs are ~0.8 KB, which moving
+            // between arrays costs more than computing them.
+            for (i, slot) in inputs.iter_mut().enumerate() {
+                *slot = at(i).and_then(|(x, y)| input(x, y));
+            }
+            for slot in &mut inputs {
+                if let Some(ray) = slot {
+                    match clip(&ray.ray, ray.span) {
+                        Some(span) => ray.span = span,
+                        None => *slot = None,
+                    }
+                }
+            }
             let c = integrator.integrate_packet(field, &inputs, samples);
             for (i, c) in c.into_iter().enumerate() {
                 if let Some((x, y)) = at(i) {
