@@ -56,7 +56,7 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
     }
 
     /// [`Field::gradient_lanes`] at `cells` (found by `lane_cells` at `p`): interior cells
-    /// from the vector stencil, cells at the border from the scalar gradient, which clamps.
+    /// from the vector stencil, cells at the border as [`Trilinear::border_gradients`].
     ///
     /// # Safety
     /// The CPU must have AVX2, `simd` must hold, and `cells` must be `lane_cells` of this
@@ -82,8 +82,70 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
         ];
         match want & !done {
             0 => g,
-            border => super::gradients_where(self, p, border, inv_two_spacing, g),
+            border => self.border_gradients(grid, p, border, inv_two_spacing, g),
         }
+    }
+
+    /// `g` with lane i replaced, for each bit i of `lanes`, by what [`Field::gradient`] gives
+    /// at a cell touching the border: the central differences of the reconstructed field one
+    /// voxel either side (positions clamped onto the grid). A lane's six positions share one
+    /// eight-lane reconstruction, bit for bit [`Field::value`] at each, and the whole stays in
+    /// registers (scalar stores read back as vectors would stall on store forwarding).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and `simd` must hold; `grid` must be this field's.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn border_gradients(
+        &self,
+        grid: &super::simd::Grid<'_, T>,
+        p: [std::arch::x86_64::__m256; 3],
+        lanes: u32,
+        inv_two_spacing: Vec3A,
+        g: [std::arch::x86_64::__m256; 3],
+    ) -> [std::arch::x86_64::__m256; 3] {
+        use std::arch::x86_64::*;
+        // Lanes 2a and 2a + 1 of the reconstruction: p + e_a and p − e_a, as the scalar
+        // gradient forms them (`p + e`, `p − e` on every axis, adding or subtracting 0 off it).
+        let step = |axis: usize| {
+            let one = |lane: usize| if lane / 2 == axis { 1.0 } else { 0.0 };
+            _mm256_setr_ps(one(0), one(1), one(2), one(3), one(4), one(5), 0.0, 0.0)
+        };
+        let steps = [step(0), step(1), step(2)];
+        // Even lanes add the step, odd lanes subtract it (blend mask: bits of the odd lanes).
+        const MINUS: i32 = 0b1010_1010;
+        // Lane 2a holds axis a's difference after this; scaled as `Vec3A * inv_two_spacing`.
+        let scale = _mm256_setr_ps(
+            inv_two_spacing.x,
+            1.0,
+            inv_two_spacing.y,
+            1.0,
+            inv_two_spacing.z,
+            1.0,
+            1.0,
+            1.0,
+        );
+        let next = _mm256_setr_epi32(1, 0, 3, 2, 5, 4, 7, 6);
+        let mut g = g;
+        for i in (0..8).filter(|i| lanes >> i & 1 != 0) {
+            let lane = _mm256_set1_epi32(i);
+            let q: [__m256; 3] = std::array::from_fn(|a| {
+                let c = _mm256_permutevar8x32_ps(p[a], lane);
+                _mm256_blend_ps::<MINUS>(_mm256_add_ps(c, steps[a]), _mm256_sub_ps(c, steps[a]))
+            });
+            let v = super::simd::trilinear_lanes(grid, q);
+            let d = _mm256_mul_ps(_mm256_sub_ps(v, _mm256_permutevar8x32_ps(v, next)), scale);
+            let here = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
+                _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+                lane,
+            ));
+            for (a, axis) in g.iter_mut().enumerate() {
+                let component = _mm256_permutevar8x32_ps(d, _mm256_set1_epi32(2 * a as i32));
+                *axis = _mm256_blendv_ps(*axis, component, here);
+            }
+        }
+        g
     }
 
     /// Base index of the cell and the fractions within it.
