@@ -441,11 +441,7 @@ impl Renderer {
     /// The sample offset of pixel (x, y) within each segment: 0.5, or its jitter.
     pub fn sample_offset(&self, x: u32, y: u32) -> f32 {
         let r = &self.scene.render;
-        if r.jitter {
-            jitter(r.seed, x, y)
-        } else {
-            0.5
-        }
+        sample_offset(r.jitter, r.seed, x, y)
     }
 
     /// The frame's integration parameters, resolved from the scene (what every backend
@@ -593,6 +589,15 @@ fn packets_enabled() -> bool {
     use std::sync::OnceLock;
     static ON: OnceLock<bool> = OnceLock::new();
     *ON.get_or_init(|| std::env::var_os("VOXCAST_PACKETS").is_none_or(|v| v != "off"))
+}
+
+/// Pixel (x, y)'s sample offset within each segment: its jitter, or 0.5 without.
+fn sample_offset(jittered: bool, seed: u64, x: u32, y: u32) -> f32 {
+    if jittered {
+        jitter(seed, x, y)
+    } else {
+        0.5
+    }
 }
 
 /// A per-pixel sample offset in [0, 1), fixed by (seed, x, y): splitmix64 of the three.

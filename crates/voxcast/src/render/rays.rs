@@ -19,9 +19,9 @@ pub(crate) struct PixelRays {
     extent: DVec3,
     /// Index units per world unit, per axis.
     inv_spacing: DVec3,
-    /// Per-pixel sample offsets (`Some(seed)`) or the fixed 0.5.
-    jitter: Option<u64>,
-    /// The scene's seed, from which each ray's random stream is drawn.
+    /// Per-pixel sample offsets, or the fixed 0.5.
+    jitter: bool,
+    /// The scene's seed, from which the jitter and each ray's random stream are drawn.
     seed: u64,
 }
 
@@ -36,22 +36,16 @@ impl PixelRays {
             lo,
             extent: hi - lo,
             inv_spacing: DVec3::from(grid.spacing).recip(),
-            jitter: r.jitter.then_some(r.seed),
+            jitter: r.jitter,
             seed: r.seed,
         }
-    }
-
-    /// The world ray through the centre of pixel (x, y).
-    #[inline]
-    fn world(&self, x: u32, y: u32) -> Ray {
-        self.camera.ray(x as f64 + 0.5, y as f64 + 0.5)
     }
 
     /// Pixel (x, y)'s ray input, and the world distance from the eye to its entry; `None`
     /// when the ray misses the volume.
     #[inline(always)]
     pub(crate) fn input(&self, x: u32, y: u32) -> Option<(RayInput, f64)> {
-        let ray = self.world(x, y);
+        let ray = self.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
         // The slab test relative to the low corner, so the box is [0, extent].
         let from_lo = ray.origin - self.lo;
         let relative = Ray {
@@ -61,10 +55,6 @@ impl PixelRays {
         let (t0, t1) = intersect_box(&relative, DVec3::ZERO, self.extent)?;
         let entry = from_lo + ray.direction * t0;
         let length = (t1 - t0) as f32;
-        let offset = match self.jitter {
-            Some(seed) => super::jitter(seed, x, y),
-            None => 0.5,
-        };
         let input = RayInput {
             ray: IndexRay {
                 origin: (entry * self.inv_spacing).as_vec3a(),
@@ -76,7 +66,7 @@ impl PixelRays {
                 t1: length,
             },
             view: ray.direction.as_vec3a(),
-            offset,
+            offset: super::sample_offset(self.jitter, self.seed, x, y),
             random: self.seed ^ ((x as u64) << 32 | y as u64).wrapping_mul(0xd1b5_4a32_d192_ed03),
         };
         Some((input, t0))

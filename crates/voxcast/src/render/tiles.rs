@@ -26,7 +26,7 @@ impl Renderer {
     ///
     /// The pool's threads claim tiles one at a time, in rows, from a shared counter: a
     /// thread that finishes early takes the next tile rather than waiting at the end for the
-    /// other's share (rayon's halving of the range left 5–12% of a two-thread frame idle on
+    /// other's share (rayon's halving of the range left 7–13% of a two-thread frame idle on
     /// ml256-shaded), and consecutive tiles stay neighbours in the volume. Each tile's pixels
     /// go straight into their rows of the image, so no serial pass assembles it.
     pub(super) fn render_with<F: Field, I: IntervalIterator>(
@@ -55,10 +55,11 @@ impl Renderer {
         self.pool.broadcast(|_| {
             let mut scratch = Scratch::default();
             loop {
-                let tile = next.fetch_add(1, Ordering::Relaxed) as u32;
-                if tile as usize >= tiles {
+                let tile = next.fetch_add(1, Ordering::Relaxed);
+                if tile >= tiles {
                     break;
                 }
+                let tile = tile as u32;
                 let (tx, ty) = (tile % tiles_x, tile / tiles_x);
                 let (x0, y0) = (tx * TILE, ty * TILE);
                 let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));

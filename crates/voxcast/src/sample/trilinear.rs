@@ -103,11 +103,11 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
         p: [std::arch::x86_64::__m256; 3],
         lanes: u32,
         inv_two_spacing: Vec3A,
-        g: [std::arch::x86_64::__m256; 3],
+        mut g: [std::arch::x86_64::__m256; 3],
     ) -> [std::arch::x86_64::__m256; 3] {
         use std::arch::x86_64::*;
-        // Lanes 2a and 2a + 1 of the reconstruction: p + e_a and p − e_a, as the scalar
-        // gradient forms them (`p + e`, `p − e` on every axis, adding or subtracting 0 off it).
+        // Lanes 2a and 2a + 1 of the reconstruction: p + e_a and p − e_a, formed as the scalar
+        // gradient forms them (every coordinate plus or minus e_a's, 0 off axis a).
         let step = |axis: usize| {
             let one = |lane: usize| if lane / 2 == axis { 1.0 } else { 0.0 };
             _mm256_setr_ps(one(0), one(1), one(2), one(3), one(4), one(5), 0.0, 0.0)
@@ -127,7 +127,6 @@ impl<'a, T: Voxel> Trilinear<'a, T> {
             1.0,
         );
         let next = _mm256_setr_epi32(1, 0, 3, 2, 5, 4, 7, 6);
-        let mut g = g;
         for i in (0..8).filter(|i| lanes >> i & 1 != 0) {
             let lane = _mm256_set1_epi32(i);
             let q: [__m256; 3] = std::array::from_fn(|a| {
