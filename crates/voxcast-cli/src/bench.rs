@@ -15,7 +15,7 @@ use crate::overrides::Overrides;
 /// Arguments of `voxcast bench`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Scene file (JSON).
+    /// A scene file (JSON), or a volume file or folder (with the defaults `render` chooses).
     pub scene: Option<PathBuf>,
     /// Benchmark the built-in demo.
     #[arg(long)]
@@ -80,10 +80,10 @@ fn median_of(v: &[f64]) -> f64 {
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
     anyhow::ensure!(args.frames >= 1, "--frames must be at least 1");
-    let scene = crate::load_scene(args.scene.as_deref(), args.demo, &args.overrides)?;
     let t0 = Instant::now();
-    let volume = crate::load_volume(&scene)?;
-    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let opened = crate::input::open(args.scene.as_deref(), args.demo, &args.overrides)?;
+    let (scene, volume) = (opened.scene, opened.volume);
+    let load_ms = opened.load.as_secs_f64() * 1e3;
     let mut renderer = AnyRenderer::open(&scene, volume, args.threads)?;
     let prepare_ms = t0.elapsed().as_secs_f64() * 1e3 - load_ms;
     let first = renderer.render(None)?;

@@ -41,13 +41,12 @@ fn histogram(volume: &Volume, bins: usize) -> Vec<u64> {
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    let is_scene = args
-        .path
-        .as_deref()
-        .is_some_and(|p| p.extension().is_some_and(|e| e == "json"));
-    let (volume, source, format, orientation, affine, warnings) = if is_scene || args.demo {
-        let scene = crate::load_scene(args.path.as_deref(), args.demo, &Overrides::default())?;
-        let volume = crate::load_volume(&scene)?;
+    let kind = crate::input::kind(args.path.as_deref(), args.demo)?;
+    let (volume, source, format, orientation, affine, warnings, modality) = if kind
+        != crate::input::Kind::Volume
+    {
+        let opened = crate::input::open(args.path.as_deref(), args.demo, &Overrides::default())?;
+        let (scene, volume) = (opened.scene, opened.volume);
         let g = *volume.grid();
         let affine = voxcast_io::affine_lps(&g);
         let orientation = voxcast_io::orientation_words(&g);
@@ -58,6 +57,7 @@ pub fn run(args: Args) -> Result<()> {
             orientation,
             affine,
             Vec::new(),
+            None,
         )
     } else {
         let path: &Path = args
@@ -73,6 +73,7 @@ pub fn run(args: Args) -> Result<()> {
             orientation,
             affine,
             file.warnings,
+            file.modality,
         )
     };
     let g = volume.grid();
@@ -83,6 +84,7 @@ pub fn run(args: Args) -> Result<()> {
         let doc = json!({
             "source": source,
             "format": format,
+            "modality": modality,
             "dims": g.dims,
             "spacing": g.spacing,
             "origin": g.origin,
@@ -108,6 +110,9 @@ pub fn run(args: Args) -> Result<()> {
     );
     println!("origin:      {:?} (LPS)", g.origin);
     println!("orientation: {orientation}");
+    if let Some(m) = &modality {
+        println!("modality:    {m}");
+    }
     println!("type:        {}", volume.data().voxel_type());
     println!("range:       {} .. {} (mean {mean:.6})", r.min, r.max);
     if volume.non_finite_count() > 0 {

@@ -4,19 +4,19 @@ mod backend;
 mod bench;
 mod convert;
 mod info;
+mod input;
 mod overrides;
 mod progress;
 mod render;
+mod slice;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 use std::sync::Arc;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use voxcast::{Scene, Volume};
-
-use crate::overrides::Overrides;
 
 /// Direct volume rendering by ray casting.
 #[derive(Parser)]
@@ -55,21 +55,6 @@ fn main() -> ExitCode {
     }
 }
 
-/// Reads a scene file, or the demo scene, and applies the command line's overrides.
-pub(crate) fn load_scene(path: Option<&Path>, demo: bool, overrides: &Overrides) -> Result<Scene> {
-    let mut scene = match (path, demo) {
-        (Some(_), true) => anyhow::bail!("give either a scene file or --demo, not both"),
-        (Some(p), false) => Scene::load(p)?,
-        (None, true) => Scene::demo(),
-        (None, false) => anyhow::bail!("no scene: give a scene file (see bench/scenes/) or --demo"),
-    };
-    overrides.apply(&mut scene)?;
-    scene
-        .validate()
-        .context("after the command-line overrides")?;
-    Ok(scene)
-}
-
 /// Builds or reads the scene's volume.
 pub(crate) fn load_volume(scene: &Scene) -> Result<Arc<Volume>> {
     let volume = scene.load_volume(&read_volume_file)?;
@@ -83,13 +68,4 @@ fn read_volume_file(path: &Path) -> voxcast::Result<Volume> {
         eprintln!("voxcast: warning: {}: {w}", path.display());
     }
     Ok(file.volume)
-}
-
-/// A path for a default output next to nothing: `<scene stem>.png` in the current directory.
-pub(crate) fn default_output(scene: Option<&Path>) -> PathBuf {
-    let stem = scene
-        .and_then(|p| p.file_stem())
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "demo".into());
-    PathBuf::from(format!("{stem}.png"))
 }

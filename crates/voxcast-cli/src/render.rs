@@ -12,12 +12,13 @@ use crate::progress::TileProgress;
 /// Arguments of `voxcast render`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Scene file (JSON).
+    /// A volume file or DICOM/slice folder (rendered with defaults chosen from its data), or a
+    /// scene file (JSON).
     pub scene: Option<PathBuf>,
     /// Render the built-in Marschner–Lobb demo.
     #[arg(long)]
     pub demo: bool,
-    /// Output PNG (default: <scene>.png).
+    /// Output PNG (default: <input name>.png in the current directory).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// Render threads (0 = one per core).
@@ -32,16 +33,19 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    let scene = crate::load_scene(args.scene.as_deref(), args.demo, &args.overrides)?;
     let start = Instant::now();
-    let volume = crate::load_volume(&scene)?;
+    let opened = crate::input::open(args.scene.as_deref(), args.demo, &args.overrides)?;
+    let (scene, volume) = (opened.scene, opened.volume);
+    let output = args
+        .output
+        .unwrap_or_else(|| crate::input::default_output(args.scene.as_deref()));
+    if opened.kind == crate::input::Kind::Volume && crate::slice::is_single_slice(&volume) {
+        return crate::slice::write(&volume, &output);
+    }
     let mut renderer = AnyRenderer::open(&scene, volume, args.threads)?;
     let bar = TileProgress::new("rendering");
     let frame = renderer.render(Some(&|done, total| bar.update(done, total)))?;
     bar.finish();
-    let output = args
-        .output
-        .unwrap_or_else(|| crate::default_output(args.scene.as_deref()));
     let background = scene
         .image
         .composite_background

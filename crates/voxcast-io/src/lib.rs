@@ -153,6 +153,9 @@ pub struct VolumeFile {
     pub rescale: Option<Rescale>,
     /// Things the user should know: conversions, irregular spacing, ignored fields.
     pub warnings: Vec<String>,
+    /// What the file says the data are, upper case as DICOM spells it (`CT`, `MR`, `PT`, …):
+    /// DICOM's Modality, MetaImage's `Modality`. `None` where the format has no such field.
+    pub modality: Option<String>,
 }
 
 impl VolumeFile {
@@ -186,6 +189,7 @@ pub(crate) struct Loaded {
     pub stored_type: String,
     pub rescale: Option<Rescale>,
     pub warnings: Vec<String>,
+    pub modality: Option<String>,
 }
 
 impl Loaded {
@@ -202,7 +206,14 @@ impl Loaded {
             stored_type: stored_type.to_string(),
             rescale: None,
             warnings,
+            modality: None,
         }
+    }
+
+    /// The same, with the modality the file names.
+    pub(crate) fn with_modality(mut self, modality: Option<String>) -> Loaded {
+        self.modality = modality;
+        self
     }
 }
 
@@ -321,6 +332,7 @@ pub fn read_as(path: &Path, format: Format, opts: &ReadOptions) -> Result<Volume
         stored_type: l.stored_type,
         rescale: l.rescale,
         warnings: l.warnings,
+        modality: l.modality,
     })
 }
 

@@ -210,10 +210,15 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     };
     let mut warnings = Vec::new();
     let data = decode::load_data(&p, &mut warnings)?;
+    // `Modality = MET_MOD_CT` (ITK's spelling) names the modality as DICOM does.
+    let modality = get("Modality")
+        .map(|m| m.trim().trim_start_matches("MET_MOD_").to_ascii_uppercase())
+        .filter(|m| !m.is_empty() && m != "UNKNOWN");
     Ok(Loaded::plain(
         crate::make_volume(grid, data, path)?,
         oriented,
         sc.name(),
         warnings,
-    ))
+    )
+    .with_modality(modality))
 }

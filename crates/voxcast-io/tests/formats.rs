@@ -163,7 +163,13 @@ fn metaimage_transform_matrix_raw_and_zlib() {
             [5.0, 7.0, 7.0]
         );
         assert_eq!(f.orientation(), "PRS, axial");
+        assert_eq!(f.modality, None, "no Modality field");
     }
+    // `Modality = MET_MOD_CT` names the modality as DICOM spells it.
+    let mut bytes = mha(false);
+    let at = bytes.windows(10).position(|w| w == b"NDims = 3\n").unwrap() + 10;
+    bytes.splice(at..at, b"Modality = MET_MOD_CT\n".iter().copied());
+    assert_eq!(open(&d, "ct.mha", &bytes).modality.as_deref(), Some("CT"));
 }
 
 #[test]

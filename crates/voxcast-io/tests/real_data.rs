@@ -284,6 +284,7 @@ fn ct_chest_dicom_series_jpeg2000() {
         return;
     };
     assert_eq!(f.format, Format::Dicom);
+    assert_eq!(f.modality.as_deref(), Some("CT"), "(0008,0060) Modality");
     // uint16 stored, intercept -1024: int16 Hounsfield units
     check(
         &f,

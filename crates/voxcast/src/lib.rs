@@ -8,6 +8,7 @@
 pub mod accel;
 pub mod camera;
 pub mod error;
+pub mod histogram;
 pub mod huge_pages;
 pub mod image;
 pub mod integrate;

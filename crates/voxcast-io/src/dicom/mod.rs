@@ -50,6 +50,8 @@ const MAX_FILES: usize = 100_000;
 struct Header {
     path: PathBuf,
     series: String,
+    /// Modality (0008,0060), e.g. `CT`.
+    modality: Option<String>,
     instance: i64,
     rows: usize,
     cols: usize,
@@ -214,6 +216,9 @@ fn header(path: &Path) -> Result<Option<Header>> {
     Ok(Some(Header {
         path: path.to_path_buf(),
         series: s(&obj, tags::SERIES_INSTANCE_UID).unwrap_or_default(),
+        modality: s(&obj, tags::MODALITY)
+            .map(|m| m.to_ascii_uppercase())
+            .filter(|m| !m.is_empty()),
         instance: int(&obj, tags::INSTANCE_NUMBER).unwrap_or(0),
         rows: rows as usize,
         cols: cols as usize,
@@ -554,6 +559,7 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         stored_type: sc.name().into(),
         rescale,
         warnings,
+        modality: first.modality.clone(),
     })
 }
 

@@ -452,6 +452,7 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         stored_type: sc.name().to_string(),
         rescale,
         warnings,
+        modality: None,
     })
 }
 

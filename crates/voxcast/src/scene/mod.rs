@@ -16,9 +16,11 @@ use crate::transfer::{preset, Classification, TfSpace, TransferFunction, PRESETS
 use crate::volume::{Volume, VoxelType};
 
 mod acceleration;
+mod automatic;
 mod validate;
 
 pub use acceleration::Acceleration;
+pub use automatic::{AutomaticScene, VolumeFacts};
 
 /// A complete scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -4,6 +4,7 @@
 //! step-corrected table for the renderer; [`PreIntegrated`] the 2D table of pre-integrated
 //! classification.
 
+pub mod automatic;
 mod lut;
 mod preintegrated;
 mod presets;
