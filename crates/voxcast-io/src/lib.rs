@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use voxcast::{Error, Result, Volume, VoxelType};
 
 mod buffer;
+mod colour;
 mod decode;
 mod dicom;
 mod geom;
@@ -23,6 +24,7 @@ mod npy;
 mod nrrd;
 mod raw;
 pub mod rescale;
+mod sniff;
 mod stack;
 mod tiff;
 mod vtk_legacy;
@@ -288,7 +290,16 @@ pub fn detect(path: &Path, opts: &ReadOptions) -> Result<Format> {
     } else if let Ok(f) = nifti::version(path) {
         Ok(f)
     } else {
-        Err(Error::file(path, "unknown file format (by extension and by content); for raw voxels give dims, type and endian"))
+        let seems = sniff::describe(&head)
+            .map(|w| format!("; it looks like {w}"))
+            .unwrap_or_default();
+        Err(Error::file(
+            path,
+            format!(
+                "unknown file format (by extension and by content){seems}; for raw voxels \
+                 give dims, type and endian"
+            ),
+        ))
     }
 }
 

@@ -59,13 +59,15 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
             continue;
         }
         let (k, v) = line.split_once('=').ok_or_else(|| {
-            Error::file(
-                path,
-                format!(
-                    "header line '{}' is not 'Key = Value'",
-                    line.chars().take(60).collect::<String>()
-                ),
-            )
+            let detail = format!(
+                "header line '{}' is not 'Key = Value'",
+                line.chars().take(60).collect::<String>()
+            );
+            if fields.is_empty() {
+                crate::sniff::not_format(path, "MetaImage", &detail, &head[..head.len().min(256)])
+            } else {
+                Error::file(path, detail)
+            }
         })?;
         let (k, v) = (k.trim().to_string(), v.trim().to_string());
         let last = k == "ElementDataFile";

@@ -15,14 +15,48 @@ use voxcast::{Error, Result};
 use crate::decode::{self, Buf, Codec, Endian, Payload, Scalar};
 use crate::{Loaded, ReadOptions};
 
+/// The error for a file without the MRC stamp whose header is no MRC header (`detail` says
+/// which field is wrong): "not an MRC/CCP4 file" first, then what it looks like.
+fn not_mrc(path: &Path, head: &[u8], detail: &str) -> Error {
+    let seems = crate::sniff::describe(head)
+        .map(|w| format!("; it looks like {w}"))
+        .unwrap_or_default();
+    let rec = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("rec"));
+    let parrec = if rec {
+        " (a Philips PAR/REC .REC file holds bare voxels described by its .PAR text file; \
+         voxcast does not read PAR/REC: convert it to NIfTI, e.g. with dcm2niix or nibabel's \
+         parrec2nii)"
+    } else {
+        ""
+    };
+    Error::file(
+        path,
+        format!(
+            "not an MRC/CCP4 file: no 'MAP ' stamp at byte 208, and the header is not an MRC \
+             header ({detail}){seems}{parrec}"
+        ),
+    )
+}
+
 /// Reads an MRC/CCP4 map.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let h = decode::read_head(path, 1024)?;
+    let stamped = h.len() >= 212 && &h[208..212] == b"MAP ";
+    // an unstamped file whose header makes no sense is plainly no MRC file: say that first
+    let fault = |detail: String| {
+        if stamped {
+            Error::file(path, detail)
+        } else {
+            not_mrc(path, &h, &detail)
+        }
+    };
     if h.len() < 1024 {
-        return Err(Error::file(
-            path,
-            format!("header: {} bytes, an MRC header has 1024", h.len()),
-        ));
+        return Err(fault(format!(
+            "header: {} bytes, an MRC header has 1024",
+            h.len()
+        )));
     }
     // machine stamp: 0x44 0x41/0x44 little-endian, 0x11 0x11 big-endian; old files have none,
     // then the byte order that gives a sane mode wins
@@ -50,10 +84,7 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let real = |i: usize| f32::from_le_bytes(word(i)) as f64;
     let n = [int(0), int(1), int(2)];
     if n.iter().any(|&d| d < 1) {
-        return Err(Error::file(
-            path,
-            format!("nx/ny/nz: {n:?}, each must be at least 1"),
-        ));
+        return Err(fault(format!("nx/ny/nz: {n:?}, each must be at least 1")));
     }
     let mode = int(3);
     let (sc, half) = match mode {
@@ -69,10 +100,9 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
             ))
         }
         _ => {
-            return Err(Error::file(
-                path,
-                format!("mode: {mode} is not an MRC mode voxcast reads (0, 1, 2, 6, 12)"),
-            ))
+            return Err(fault(format!(
+                "mode: {mode} is not an MRC mode voxcast reads (0, 1, 2, 6, 12)"
+            )))
         }
     };
     let mut warnings = Vec::new();
@@ -84,10 +114,9 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
             warnings.push("mapc/mapr/maps are 0: taken as 1 2 3".to_string());
             map = [1, 2, 3];
         } else {
-            return Err(Error::file(
-                path,
-                format!("mapc/mapr/maps: {map:?} is not a permutation of 1 2 3"),
-            ));
+            return Err(fault(format!(
+                "mapc/mapr/maps: {map:?} is not a permutation of 1 2 3"
+            )));
         }
     }
     let file_dims = [n[0] as usize, n[1] as usize, n[2] as usize];

@@ -70,7 +70,12 @@ fn dict_value<'a>(h: &'a str, key: &str) -> Option<&'a str> {
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let head = decode::read_head(path, 1 << 16)?;
     if head.len() < 10 || !head.starts_with(b"\x93NUMPY") {
-        return Err(Error::file(path, "magic: not a NumPy .npy file"));
+        return Err(crate::sniff::not_format(
+            path,
+            "NumPy .npy",
+            "no \\x93NUMPY magic at the start",
+            &head,
+        ));
     }
     let (hlen, start) = match head[6] {
         1 => (u16::from_le_bytes([head[8], head[9]]) as usize, 10),

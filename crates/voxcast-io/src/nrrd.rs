@@ -118,7 +118,12 @@ fn space_to_lps(space: &str, path: &Path) -> Result<([f64; 3], bool)> {
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let head = decode::read_head(path, MAX_HEADER)?;
     if !head.starts_with(b"NRRD000") {
-        return Err(Error::file(path, "not an NRRD file (no NRRD000x magic)"));
+        return Err(crate::sniff::not_format(
+            path,
+            "NRRD",
+            "no NRRD000x magic at the start",
+            &head,
+        ));
     }
     // The header ends at the first empty line; everything after is attached data.
     let mut fields: Vec<(String, String)> = Vec::new();

@@ -2,12 +2,14 @@
 //! slice k = the k-th file in numeric order of the last number in its name (`img_2.png`
 //! before `img_10.png`). Slices carry no spacing: it comes from [`ReadOptions::spacing`]
 //! (default 1), and a stack is not oriented. Each slice is decoded on its own, so memory grows
-//! with the data actually decoded.
+//! with the data actually decoded. Colour slices are read as grey where that loses nothing
+//! (see [`crate::colour`]), with a note.
 
 use std::path::{Path, PathBuf};
 
 use voxcast::{Error, Result};
 
+use crate::colour::{to_grey, Samples};
 use crate::decode::{Buf, Scalar};
 use crate::{Loaded, ReadOptions};
 
@@ -17,6 +19,7 @@ pub(crate) struct Slices {
     h: usize,
     n: usize,
     data: Option<Buf>,
+    notes: Vec<String>,
 }
 
 impl Slices {
@@ -26,6 +29,16 @@ impl Slices {
             h: 0,
             n: 0,
             data: None,
+            notes: Vec::new(),
+        }
+    }
+
+    /// A warning for the whole stack, given once however many slices repeat it.
+    pub(crate) fn note(&mut self, note: Option<String>) {
+        if let Some(n) = note {
+            if !self.notes.contains(&n) {
+                self.notes.push(n);
+            }
         }
     }
 
@@ -78,7 +91,7 @@ impl Slices {
     /// The stacked volume, spacing and origin from the options.
     pub(crate) fn finish(self, path: &Path, opts: &ReadOptions, stored: Scalar) -> Result<Loaded> {
         let data = self.data.ok_or_else(|| Error::file(path, "no slices"))?;
-        let mut warnings = Vec::new();
+        let mut warnings = self.notes;
         let data = data.finish(&mut warnings);
         if opts.spacing.is_none() {
             warnings.push("slices carry no spacing: 1 assumed (give the spacing to set it)".into());
@@ -131,7 +144,7 @@ pub(crate) fn slice_files(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files.into_iter().map(|f| f.2).collect())
 }
 
-fn png_slice(p: &Path) -> Result<(usize, usize, Buf, Scalar)> {
+fn png_slice(p: &Path) -> Result<(usize, usize, Buf, Scalar, Option<String>)> {
     let f = std::fs::File::open(p).map_err(|e| Error::io(p, e))?;
     let mut d = png::Decoder::new(std::io::BufReader::new(f));
     d.set_transformations(png::Transformations::EXPAND);
@@ -142,25 +155,28 @@ fn png_slice(p: &Path) -> Result<(usize, usize, Buf, Scalar)> {
     let info = r
         .next_frame(&mut buf)
         .map_err(|e| Error::file(p, format!("PNG: {e}")))?;
-    if info.color_type != png::ColorType::Grayscale {
-        return Err(Error::file(
-            p,
-            format!(
-                "PNG colour type {:?}: slices must be greyscale",
-                info.color_type
-            ),
-        ));
-    }
     let (w, h) = (info.width as usize, info.height as usize);
     let buf = &buf[..info.buffer_size()];
-    let (b, s) = match info.bit_depth {
+    let (samples, s) = match info.bit_depth {
         png::BitDepth::Sixteen => (
-            Buf::from_bytes(Scalar::U16, buf, crate::Endian::Big, p)?,
+            Samples::U16(
+                buf.chunks_exact(2)
+                    .map(|b| u16::from_be_bytes([b[0], b[1]]))
+                    .collect(),
+            ),
             Scalar::U16,
         ),
-        _ => (Buf::U8(buf.to_vec()), Scalar::U8),
+        _ => (Samples::U8(buf.to_vec()), Scalar::U8),
     };
-    Ok((w, h, b, s))
+    let kind = match info.color_type {
+        png::ColorType::Grayscale => "PNG grey",
+        png::ColorType::GrayscaleAlpha => "PNG grey+alpha",
+        png::ColorType::Rgb => "PNG RGB",
+        png::ColorType::Rgba => "PNG RGBA",
+        png::ColorType::Indexed => "PNG palette",
+    };
+    let (b, note) = to_grey(samples, info.color_type.samples(), w, kind, p)?;
+    Ok((w, h, b, s, note))
 }
 
 /// Reads a folder of numbered slices.
@@ -171,13 +187,17 @@ pub fn read(dir: &Path, opts: &ReadOptions) -> Result<Loaded> {
     for f in &files {
         let is_png = f.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
         if is_png {
-            let (w, h, b, s) = png_slice(f)?;
+            let (w, h, b, s, note) = png_slice(f)?;
             stored = s;
+            st.note(note);
             st.push(w, h, b, f)?;
         } else {
             let mut inner = Slices::new();
             stored = crate::tiff::pages(f, &mut inner)?;
             let (w, h, n) = (inner.w, inner.h, inner.n);
+            for note in std::mem::take(&mut inner.notes) {
+                st.note(Some(note));
+            }
             let d = inner.data.ok_or_else(|| Error::file(f, "TIFF: no image"))?;
             if n != 1 {
                 return Err(Error::file(

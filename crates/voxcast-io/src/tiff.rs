@@ -1,5 +1,5 @@
 //! Multi-page TIFF: page k is slice k (grey, 8/16/32/64-bit integer or 16/32/64-bit float;
-//! float16 becomes float32). No spacing is read from the file: it comes from
+//! float16 becomes float32; 8/16-bit grey+alpha, RGB, RGBA as [`crate::colour`] says). No spacing is read from the file: it comes from
 //! [`ReadOptions::spacing`] (default 1); not oriented.
 
 use std::path::Path;
@@ -7,6 +7,7 @@ use std::path::Path;
 use tiff::decoder::{Decoder, DecodingResult};
 use voxcast::{Error, Result};
 
+use crate::colour::{to_grey, Samples};
 use crate::decode::{Buf, Scalar};
 use crate::stack::Slices;
 use crate::{Loaded, ReadOptions};
@@ -32,20 +33,62 @@ fn buf(r: DecodingResult) -> (Buf, Scalar) {
 
 /// Decodes every page of a TIFF into `st`; returns the stored scalar type.
 pub(crate) fn pages(path: &Path, st: &mut Slices) -> Result<Scalar> {
+    let head = crate::decode::read_head(path, 256)?;
+    if ![b"II*\0", b"MM\0*", b"II+\0", b"MM\0+"]
+        .iter()
+        .any(|m| head.starts_with(*m))
+    {
+        return Err(crate::sniff::not_format(
+            path,
+            "TIFF",
+            "no II*/MM* signature at the start",
+            &head,
+        ));
+    }
     let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let e = |e: tiff::TiffError| Error::file(path, format!("TIFF: {e}"));
     let mut d = Decoder::new(std::io::BufReader::new(f)).map_err(e)?;
     let mut stored = Scalar::U8;
     for page in 0usize.. {
         let ct = d.colortype().map_err(e)?;
-        if !matches!(ct, tiff::ColorType::Gray(_)) {
-            return Err(Error::file(
-                path,
-                format!("TIFF page {page}: colour type {ct:?}; slices must be greyscale"),
-            ));
-        }
+        let (channels, kind) = match ct {
+            tiff::ColorType::Gray(_) => (1, "TIFF grey"),
+            tiff::ColorType::GrayA(_) => (2, "TIFF grey+alpha"),
+            tiff::ColorType::RGB(_) => (3, "TIFF RGB"),
+            tiff::ColorType::RGBA(_) => (4, "TIFF RGBA"),
+            _ => {
+                return Err(Error::file(
+                    path,
+                    format!(
+                        "TIFF page {page}: colour type {ct:?}; voxcast reads grey slices \
+                         (convert them to greyscale first)"
+                    ),
+                ))
+            }
+        };
         let (w, h) = d.dimensions().map_err(e)?;
-        let (b, s) = buf(d.read_image().map_err(e)?);
+        let (b, s) = match (channels, d.read_image().map_err(e)?) {
+            (1, r) => buf(r),
+            (_, DecodingResult::U8(v)) => {
+                let (b, note) = to_grey(Samples::U8(v), channels, w as usize, kind, path)?;
+                st.note(note);
+                (b, Scalar::U8)
+            }
+            (_, DecodingResult::U16(v)) => {
+                let (b, note) = to_grey(Samples::U16(v), channels, w as usize, kind, path)?;
+                st.note(note);
+                (b, Scalar::U16)
+            }
+            _ => {
+                return Err(Error::file(
+                    path,
+                    format!(
+                        "TIFF page {page}: colour type {ct:?}; voxcast reads grey slices \
+                         (convert them to greyscale first)"
+                    ),
+                ))
+            }
+        };
         stored = s;
         st.push(w as usize, h as usize, b, path)?;
         if !d.more_images() {

@@ -53,9 +53,11 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     };
     let magic = line().unwrap_or_default();
     if !magic.starts_with("# vtk DataFile") {
-        return Err(Error::file(
+        return Err(crate::sniff::not_format(
             path,
-            "magic: not a legacy VTK file ('# vtk DataFile Version …')",
+            "legacy VTK",
+            "the first line is not '# vtk DataFile Version …'",
+            &head[..head.len().min(256)],
         ));
     }
     let _title = line();

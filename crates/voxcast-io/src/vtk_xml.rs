@@ -227,8 +227,18 @@ pub fn read(path: &Path, _opts: &ReadOptions) -> Result<Loaded> {
     if app.is_some() {
         xml.push_str("</VTKFile>");
     }
-    let doc =
-        roxmltree::Document::parse(&xml).map_err(|e| Error::file(path, format!("XML: {e}")))?;
+    let doc = roxmltree::Document::parse(&xml).map_err(|e| {
+        if xml
+            .trim_start_matches('\u{feff}')
+            .trim_start()
+            .starts_with('<')
+        {
+            Error::file(path, format!("XML: {e}"))
+        } else {
+            let head = &bytes[..bytes.len().min(256)];
+            crate::sniff::not_format(path, "VTK XML", "it does not start with '<'", head)
+        }
+    })?;
     let root = doc.root_element();
     if root.tag_name().name() != "VTKFile" || root.attribute("type") != Some("ImageData") {
         return Err(Error::file(path, "VTKFile: not a VTK ImageData file"));

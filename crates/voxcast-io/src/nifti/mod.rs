@@ -57,22 +57,34 @@ fn head_bytes(path: &Path, n: usize) -> Result<Vec<u8>> {
 
 /// Tells NIfTI-1 from NIfTI-2 by `sizeof_hdr` (348 or 540, in either byte order).
 pub(crate) fn version(path: &Path) -> Result<Format> {
-    let h = head_bytes(&header_path(path), 4)?;
+    let hpath = header_path(path);
+    let h = head_bytes(&hpath, 64)?;
     if h.len() < 4 {
-        return Err(Error::file(
-            path,
-            "sizeof_hdr: file too short for a NIfTI header",
-        ));
+        return Err(not_nifti(&hpath, &h));
     }
     let b = [h[0], h[1], h[2], h[3]];
     match (i32::from_le_bytes(b), i32::from_be_bytes(b)) {
         (348, _) | (_, 348) => Ok(Format::Nifti1),
         (540, _) | (_, 540) => Ok(Format::Nifti2),
-        (l, _) => Err(Error::file(
-            path,
-            format!("sizeof_hdr: {l} is neither 348 (NIfTI-1) nor 540 (NIfTI-2)"),
-        )),
+        _ => Err(not_nifti(&hpath, &h)),
     }
+}
+
+/// The error for a file whose first bytes (`head`, decompressed for `.gz`) are no NIfTI
+/// `sizeof_hdr`: it says first that the file is not NIfTI, then what it seems to be (text,
+/// gzip data, another format's magic).
+fn not_nifti(path: &Path, head: &[u8]) -> Error {
+    let size = match head.get(..4) {
+        Some(b) => format!(
+            "sizeof_hdr (its first 4 bytes) is {}, not 348 (NIfTI-1) or 540 (NIfTI-2)",
+            i32::from_le_bytes([b[0], b[1], b[2], b[3]])
+        ),
+        None => format!("{} bytes, too short for a NIfTI header", head.len()),
+    };
+    let seems = crate::sniff::describe(head)
+        .map(|w| format!("; it looks like {w}"))
+        .unwrap_or_default();
+    Error::file(path, format!("not a NIfTI file: {size}{seems}"))
 }
 
 /// For a `.img` given, its `.hdr` partner; otherwise the path itself.
@@ -86,8 +98,8 @@ fn header_path(path: &Path) -> PathBuf {
     path.to_path_buf()
 }
 
-/// For a header of a pair, the image file next to it.
-fn image_path(hdr: &Path) -> Result<PathBuf> {
+/// For a header of a pair, the image file next to it; `magic` names the header's kind.
+fn image_path(hdr: &Path, magic: &str) -> Result<PathBuf> {
     let s = hdr.to_string_lossy();
     for (h, i) in [
         (".hdr.gz", ".img.gz"),
@@ -102,9 +114,20 @@ fn image_path(hdr: &Path) -> Result<PathBuf> {
             }
         }
     }
+    let file = hdr
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
+    let name = [(".hdr.gz", ".img.gz"), (".HDR", ".IMG"), (".hdr", ".img")]
+        .iter()
+        .find_map(|(h, i)| file.strip_suffix(h).map(|stem| format!("{stem}{i}")))
+        .unwrap_or_else(|| format!("{file}.img"));
     Err(Error::file(
         hdr,
-        "magic: 'ni1' (header/image pair) but no .img file beside the header",
+        format!(
+            "the image file {name} is missing: this is the header of a NIfTI header/image \
+             pair (magic '{magic}'), whose voxels are in a .img file beside it"
+        ),
     ))
 }
 
@@ -141,21 +164,13 @@ impl Rd<'_> {
 
 fn parse_header(b: &[u8], path: &Path) -> Result<Header> {
     if b.len() < 4 {
-        return Err(Error::file(
-            path,
-            "sizeof_hdr: file too short for a NIfTI header",
-        ));
+        return Err(not_nifti(path, b));
     }
     let first = [b[0], b[1], b[2], b[3]];
     let (size, endian) = match (i32::from_le_bytes(first), i32::from_be_bytes(first)) {
         (s @ (348 | 540), _) => (s, Endian::Little),
         (_, s @ (348 | 540)) => (s, Endian::Big),
-        (l, _) => {
-            return Err(Error::file(
-                path,
-                format!("sizeof_hdr: {l} is neither 348 nor 540"),
-            ))
-        }
+        _ => return Err(not_nifti(path, b)),
     };
     if b.len() < size as usize {
         return Err(Error::file(
@@ -427,7 +442,10 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         } else {
             0
         };
-        (image_path(&hpath)?, off)
+        (
+            image_path(&hpath, if h.version == 1 { "ni1" } else { "ni2" })?,
+            off,
+        )
     };
     let p = Payload {
         path: &dpath,
