@@ -260,7 +260,10 @@ pub fn detect(path: &Path, opts: &ReadOptions) -> Result<Format> {
     if ext(".npy") {
         return Ok(Format::Npy);
     }
-    if ext(".mrc") || ext(".map") || ext(".ccp4") || ext(".mrcs") || ext(".rec") {
+    if [".mrc", ".map", ".ccp4", ".mrcs", ".rec"]
+        .iter()
+        .any(|e| ext(e) || ext(&format!("{e}.gz")) || ext(&format!("{e}.bz2")))
+    {
         return Ok(Format::Mrc);
     }
     if ext(".tif") || ext(".tiff") {

@@ -6,8 +6,11 @@
 //! `origin` field when it is non-zero, else `nxstart/nystart/nzstart` × voxel size (the
 //! ChimeraX rule). The extended header (`nsymbt` bytes) is skipped. Modes: 0 int8 (MRC2014;
 //! mrcfile reads it so), 1 int16, 2 float32, 6 uint16, 12 float16 (→ float32); complex and
-//! 4-bit modes are refused. The world is Å, not a patient frame: not oriented.
+//! 4-bit modes are refused. The world is Å, not a patient frame: not oriented. A map
+//! compressed whole with gzip or bzip2 (`.map.gz`, `.mrc.bz2`, as the EMDB distributes them
+//! and mrcfile reads them) is decompressed as it is read.
 
+use std::io::Read;
 use std::path::Path;
 
 use voxcast::{Error, Result};
@@ -40,9 +43,87 @@ fn not_mrc(path: &Path, head: &[u8], detail: &str) -> Error {
     )
 }
 
+/// How the whole file is compressed, by its first bytes.
+fn compression(path: &Path) -> Result<Codec> {
+    let m = decode::read_head(path, 3)?;
+    Ok(if m.starts_with(b"\x1f\x8b") {
+        Codec::Gzip
+    } else if m.starts_with(b"BZh") {
+        Codec::Bzip2
+    } else {
+        Codec::Raw
+    })
+}
+
+/// The decompressed file from its start (a reader over the whole stream).
+fn stream(path: &Path, codec: Codec) -> Result<Box<dyn Read>> {
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let f = std::io::BufReader::with_capacity(1 << 16, f);
+    Ok(match codec {
+        Codec::Gzip => Box::new(flate2::read::MultiGzDecoder::new(f)),
+        Codec::Bzip2 => Box::new(bzip2::read::MultiBzDecoder::new(f)),
+        _ => Box::new(f),
+    })
+}
+
+/// The first `n` bytes of the decompressed file.
+fn head(path: &Path, codec: Codec, n: usize) -> Result<Vec<u8>> {
+    if codec == Codec::Raw {
+        return decode::read_head(path, n);
+    }
+    let mut v = Vec::with_capacity(n);
+    stream(path, codec)?
+        .take(n as u64)
+        .read_to_end(&mut v)
+        .map_err(|e| {
+            Error::file(
+                path,
+                format!("header: corrupt {} data: {e}", codec_name(codec)),
+            )
+        })?;
+    Ok(v)
+}
+
+fn codec_name(c: Codec) -> &'static str {
+    if c == Codec::Bzip2 {
+        "bzip2"
+    } else {
+        "gzip"
+    }
+}
+
+/// The voxels of a compressed map: the stream past its header and extended header, read with
+/// the buffer bounded by what the compressed bytes can hold (gzip) or grown as data arrive.
+fn compressed_voxels(p: &Payload, codec: Codec) -> Result<Buf> {
+    let mut z = stream(p.path, codec)?;
+    let skipped =
+        std::io::copy(&mut (&mut z).take(p.offset), &mut std::io::sink()).map_err(|e| {
+            Error::file(
+                p.path,
+                format!("nsymbt: corrupt data before the voxels: {e}"),
+            )
+        })?;
+    if skipped < p.offset {
+        return Err(Error::file(
+            p.path,
+            format!(
+                "nsymbt: the voxels start at byte {} but the decompressed file ends at {skipped}",
+                p.offset
+            ),
+        ));
+    }
+    let need = decode::payload_bytes(p)?;
+    let clen = std::fs::metadata(p.path)
+        .map_err(|e| Error::io(p.path, e))?
+        .len();
+    let bound = (codec == Codec::Gzip).then_some(clen);
+    decode::read_stream(z, &Payload { codec, ..*p }, need, bound)
+}
+
 /// Reads an MRC/CCP4 map.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
-    let h = decode::read_head(path, 1024)?;
+    let codec = compression(path)?;
+    let h = head(path, codec, 1024)?;
     let stamped = h.len() >= 212 && &h[208..212] == b"MAP ";
     // an unstamped file whose header makes no sense is plainly no MRC file: say that first
     let fault = |detail: String| {
@@ -148,10 +229,14 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     for a in 0..3 {
         dims[axis[a]] = file_dims[a];
     }
-    let data = if axis == [0, 1, 2] && !half {
+    let data = if axis == [0, 1, 2] && !half && codec == Codec::Raw {
         decode::load_data(&p, &mut warnings)?
     } else {
-        let b = decode::load_buf(&p)?;
+        let b = if codec == Codec::Raw {
+            decode::load_buf(&p)?
+        } else {
+            compressed_voxels(&p, codec)?
+        };
         let b = if half { half_to_f32(b, path)? } else { b };
         permute(b, file_dims, axis, dims, path)?.finish(&mut warnings)
     };

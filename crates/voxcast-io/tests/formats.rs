@@ -212,6 +212,31 @@ fn mrc_axis_mapping_start_and_extended_header() {
 }
 
 #[test]
+fn mrc_compressed_whole_with_gzip_or_bzip2() {
+    let d = tmpdir("mrc-z");
+    let plain = mrc();
+    for (name, bytes) in [("m.map.gz", gzip(&plain)), ("m.mrc.bz2", bzip2(&plain))] {
+        let f = open(&d, name, &bytes);
+        assert_eq!(f.format, Format::Mrc, "{name}");
+        check_values(&f.volume, 1.0, 0.0);
+        assert!(close(f.volume.grid().origin, [1.0, 1.5, 6.0]), "{name}");
+    }
+    // a compressed header claiming 1000³ voxels over a few bytes: refused, not allocated
+    let mut big = plain.clone();
+    for w in 0..3 {
+        big[4 * w..4 * w + 4].copy_from_slice(&1000i32.to_le_bytes());
+    }
+    big[16 * 4..16 * 4 + 12].copy_from_slice(&[1, 0, 0, 0, 2, 0, 0, 0, 3, 0, 0, 0]);
+    let p = save(&d, "big.map.gz", &gzip(&big));
+    let e = read(&p, &ReadOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("nx/ny/nz"), "{e}");
+    // truncated stream
+    let z = gzip(&plain);
+    let p = save(&d, "cut.map.gz", &z[..z.len() / 2]);
+    assert!(read(&p, &ReadOptions::default()).is_err());
+}
+
+#[test]
 fn raw_with_options_and_offset() {
     let d = tmpdir("raw");
     let mut b = vec![7u8; 16];
