@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use voxcast::{Error, Result, Volume, VoxelType};
 
 mod buffer;
+mod colour;
 mod decode;
 mod dicom;
 mod geom;
@@ -23,6 +24,7 @@ mod npy;
 mod nrrd;
 mod raw;
 pub mod rescale;
+mod sniff;
 mod stack;
 mod tiff;
 mod vtk_legacy;
@@ -269,7 +271,10 @@ pub fn detect(path: &Path, opts: &ReadOptions) -> Result<Format> {
     if ext(".npy") {
         return Ok(Format::Npy);
     }
-    if ext(".mrc") || ext(".map") || ext(".ccp4") || ext(".mrcs") || ext(".rec") {
+    if [".mrc", ".map", ".ccp4", ".mrcs", ".rec"]
+        .iter()
+        .any(|e| ext(e) || ext(&format!("{e}.gz")) || ext(&format!("{e}.bz2")))
+    {
         return Ok(Format::Mrc);
     }
     if ext(".tif") || ext(".tiff") {
@@ -299,7 +304,16 @@ pub fn detect(path: &Path, opts: &ReadOptions) -> Result<Format> {
     } else if let Ok(f) = nifti::version(path) {
         Ok(f)
     } else {
-        Err(Error::file(path, "unknown file format (by extension and by content); for raw voxels give dims, type and endian"))
+        let seems = sniff::describe(&head)
+            .map(|w| format!("; it looks like {w}"))
+            .unwrap_or_default();
+        Err(Error::file(
+            path,
+            format!(
+                "unknown file format (by extension and by content){seems}; for raw voxels \
+                 give dims, type and endian"
+            ),
+        ))
     }
 }
 

@@ -6,8 +6,11 @@
 //! `origin` field when it is non-zero, else `nxstart/nystart/nzstart` × voxel size (the
 //! ChimeraX rule). The extended header (`nsymbt` bytes) is skipped. Modes: 0 int8 (MRC2014;
 //! mrcfile reads it so), 1 int16, 2 float32, 6 uint16, 12 float16 (→ float32); complex and
-//! 4-bit modes are refused. The world is Å, not a patient frame: not oriented.
+//! 4-bit modes are refused. The world is Å, not a patient frame: not oriented. A map
+//! compressed whole with gzip or bzip2 (`.map.gz`, `.mrc.bz2`, as the EMDB distributes them
+//! and mrcfile reads them) is decompressed as it is read.
 
+use std::io::Read;
 use std::path::Path;
 
 use voxcast::{Error, Result};
@@ -15,14 +18,126 @@ use voxcast::{Error, Result};
 use crate::decode::{self, Buf, Codec, Endian, Payload, Scalar};
 use crate::{Loaded, ReadOptions};
 
+/// The error for a file without the MRC stamp whose header is no MRC header (`detail` says
+/// which field is wrong): "not an MRC/CCP4 file" first, then what it looks like.
+fn not_mrc(path: &Path, head: &[u8], detail: &str) -> Error {
+    let seems = crate::sniff::describe(head)
+        .map(|w| format!("; it looks like {w}"))
+        .unwrap_or_default();
+    let rec = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("rec"));
+    let parrec = if rec {
+        " (a Philips PAR/REC .REC file holds bare voxels described by its .PAR text file; \
+         voxcast does not read PAR/REC: convert it to NIfTI, e.g. with dcm2niix or nibabel's \
+         parrec2nii)"
+    } else {
+        ""
+    };
+    Error::file(
+        path,
+        format!(
+            "not an MRC/CCP4 file: no 'MAP ' stamp at byte 208, and the header is not an MRC \
+             header ({detail}){seems}{parrec}"
+        ),
+    )
+}
+
+/// How the whole file is compressed, by its first bytes.
+fn compression(path: &Path) -> Result<Codec> {
+    let m = decode::read_head(path, 3)?;
+    Ok(if m.starts_with(b"\x1f\x8b") {
+        Codec::Gzip
+    } else if m.starts_with(b"BZh") {
+        Codec::Bzip2
+    } else {
+        Codec::Raw
+    })
+}
+
+/// The decompressed file from its start (a reader over the whole stream).
+fn stream(path: &Path, codec: Codec) -> Result<Box<dyn Read>> {
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let f = std::io::BufReader::with_capacity(1 << 16, f);
+    Ok(match codec {
+        Codec::Gzip => Box::new(flate2::read::MultiGzDecoder::new(f)),
+        Codec::Bzip2 => Box::new(bzip2::read::MultiBzDecoder::new(f)),
+        _ => Box::new(f),
+    })
+}
+
+/// The first `n` bytes of the decompressed file.
+fn head(path: &Path, codec: Codec, n: usize) -> Result<Vec<u8>> {
+    if codec == Codec::Raw {
+        return decode::read_head(path, n);
+    }
+    let mut v = Vec::with_capacity(n);
+    stream(path, codec)?
+        .take(n as u64)
+        .read_to_end(&mut v)
+        .map_err(|e| {
+            Error::file(
+                path,
+                format!("header: corrupt {} data: {e}", codec_name(codec)),
+            )
+        })?;
+    Ok(v)
+}
+
+fn codec_name(c: Codec) -> &'static str {
+    if c == Codec::Bzip2 {
+        "bzip2"
+    } else {
+        "gzip"
+    }
+}
+
+/// The voxels of a compressed map: the stream past its header and extended header, read with
+/// the buffer bounded by what the compressed bytes can hold (gzip) or grown as data arrive.
+fn compressed_voxels(p: &Payload, codec: Codec) -> Result<Buf> {
+    let mut z = stream(p.path, codec)?;
+    let skipped =
+        std::io::copy(&mut (&mut z).take(p.offset), &mut std::io::sink()).map_err(|e| {
+            Error::file(
+                p.path,
+                format!("nsymbt: corrupt data before the voxels: {e}"),
+            )
+        })?;
+    if skipped < p.offset {
+        return Err(Error::file(
+            p.path,
+            format!(
+                "nsymbt: the voxels start at byte {} but the decompressed file ends at {skipped}",
+                p.offset
+            ),
+        ));
+    }
+    let need = decode::payload_bytes(p)?;
+    let clen = std::fs::metadata(p.path)
+        .map_err(|e| Error::io(p.path, e))?
+        .len();
+    let bound = (codec == Codec::Gzip).then_some(clen);
+    decode::read_stream(z, &Payload { codec, ..*p }, need, bound)
+}
+
 /// Reads an MRC/CCP4 map.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
-    let h = decode::read_head(path, 1024)?;
+    let codec = compression(path)?;
+    let h = head(path, codec, 1024)?;
+    let stamped = h.len() >= 212 && &h[208..212] == b"MAP ";
+    // an unstamped file whose header makes no sense is plainly no MRC file: say that first
+    let fault = |detail: String| {
+        if stamped {
+            Error::file(path, detail)
+        } else {
+            not_mrc(path, &h, &detail)
+        }
+    };
     if h.len() < 1024 {
-        return Err(Error::file(
-            path,
-            format!("header: {} bytes, an MRC header has 1024", h.len()),
-        ));
+        return Err(fault(format!(
+            "header: {} bytes, an MRC header has 1024",
+            h.len()
+        )));
     }
     // machine stamp: 0x44 0x41/0x44 little-endian, 0x11 0x11 big-endian; old files have none,
     // then the byte order that gives a sane mode wins
@@ -50,10 +165,7 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let real = |i: usize| f32::from_le_bytes(word(i)) as f64;
     let n = [int(0), int(1), int(2)];
     if n.iter().any(|&d| d < 1) {
-        return Err(Error::file(
-            path,
-            format!("nx/ny/nz: {n:?}, each must be at least 1"),
-        ));
+        return Err(fault(format!("nx/ny/nz: {n:?}, each must be at least 1")));
     }
     let mode = int(3);
     let (sc, half) = match mode {
@@ -69,10 +181,9 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
             ))
         }
         _ => {
-            return Err(Error::file(
-                path,
-                format!("mode: {mode} is not an MRC mode voxcast reads (0, 1, 2, 6, 12)"),
-            ))
+            return Err(fault(format!(
+                "mode: {mode} is not an MRC mode voxcast reads (0, 1, 2, 6, 12)"
+            )))
         }
     };
     let mut warnings = Vec::new();
@@ -84,10 +195,9 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
             warnings.push("mapc/mapr/maps are 0: taken as 1 2 3".to_string());
             map = [1, 2, 3];
         } else {
-            return Err(Error::file(
-                path,
-                format!("mapc/mapr/maps: {map:?} is not a permutation of 1 2 3"),
-            ));
+            return Err(fault(format!(
+                "mapc/mapr/maps: {map:?} is not a permutation of 1 2 3"
+            )));
         }
     }
     let file_dims = [n[0] as usize, n[1] as usize, n[2] as usize];
@@ -119,10 +229,14 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     for a in 0..3 {
         dims[axis[a]] = file_dims[a];
     }
-    let data = if axis == [0, 1, 2] && !half {
+    let data = if axis == [0, 1, 2] && !half && codec == Codec::Raw {
         decode::load_data(&p, &mut warnings)?
     } else {
-        let b = decode::load_buf(&p)?;
+        let b = if codec == Codec::Raw {
+            decode::load_buf(&p)?
+        } else {
+            compressed_voxels(&p, codec)?
+        };
         let b = if half { half_to_f32(b, path)? } else { b };
         permute(b, file_dims, axis, dims, path)?.finish(&mut warnings)
     };
