@@ -19,6 +19,15 @@ pub(crate) struct Declared {
     pub precision: u32,
     /// Tiles (JPEG 2000), 1 otherwise.
     pub tiles: u64,
+    /// JPEG: the SOF marker's second byte (C0 baseline, C1 extended, C3 lossless …); 0 for
+    /// JPEG 2000.
+    pub marker: u8,
+}
+
+/// Whether JPEG frame marker `m` is a DCT (lossy) process: SOF0–2 (Huffman; arithmetic
+/// coding is refused by the decoders).
+pub(crate) fn is_dct(m: u8) -> bool {
+    matches!(m, 0xC0..=0xC2)
 }
 
 /// The codec family of a transfer syntax whose header can be read here, if any.
@@ -62,6 +71,70 @@ pub(crate) fn rle_header(b: &[u8], segments: u32) -> Result<(), String> {
             ));
         }
         previous = offset;
+    }
+    Ok(())
+}
+
+/// Decodes an RLE Lossless frame (PS3.5 G.3, PackBits segments) of `pixels` samples of
+/// `size` bytes each into `dst` as little-endian samples: segment `s` holds byte `s` of every
+/// sample, the most significant first. Any sample size (dicom-rs 0.10 decodes 8 and 16 bits
+/// only, and indexes out of bounds on some corrupt frames); output never exceeds `dst`.
+pub(crate) fn rle_decode(
+    b: &[u8],
+    size: usize,
+    pixels: usize,
+    dst: &mut [u8],
+) -> Result<(), String> {
+    rle_header(b, size as u32)?;
+    let n = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize;
+    if n != size {
+        return Err(format!(
+            "the RLE header declares {n} segments; one sample of {size} bytes needs {size} (SamplesPerPixel 1)"
+        ));
+    }
+    if dst.len() < pixels * size {
+        return Err(format!(
+            "{} bytes for {pixels} samples of {size}",
+            dst.len()
+        ));
+    }
+    let offset = |i: usize| {
+        u32::from_le_bytes([b[4 + 4 * i], b[5 + 4 * i], b[6 + 4 * i], b[7 + 4 * i]]) as usize
+    };
+    for s in 0..n {
+        let seg = &b[offset(s)..if s + 1 < n { offset(s + 1) } else { b.len() }];
+        let byte = size - 1 - s; // little endian: the first segment is the last byte
+        let (mut i, mut j) = (0usize, 0usize); // in the segment, in the samples
+        while j < pixels && i < seg.len() {
+            let c = seg[i] as i8;
+            i += 1;
+            if c >= 0 {
+                let run = c as usize + 1;
+                let lit = seg.get(i..i + run).ok_or_else(|| {
+                    format!("RLE segment {s}: a literal run of {run} bytes past its end")
+                })?;
+                for &v in lit.iter().take(pixels - j) {
+                    dst[j * size + byte] = v;
+                    j += 1;
+                }
+                i += run;
+            } else if c != -128 {
+                let run = 1 - c as isize;
+                let v = *seg
+                    .get(i)
+                    .ok_or_else(|| format!("RLE segment {s}: a replicate run past its end"))?;
+                i += 1;
+                for _ in 0..(run as usize).min(pixels - j) {
+                    dst[j * size + byte] = v;
+                    j += 1;
+                }
+            }
+        }
+        if j < pixels {
+            return Err(format!(
+                "RLE segment {s} decodes to {j} bytes; {pixels} samples need {pixels}"
+            ));
+        }
     }
     Ok(())
 }
@@ -142,6 +215,7 @@ fn jpeg(b: &[u8]) -> Result<Declared, String> {
                 width: be16(b, p + 5).unwrap_or(0),
                 components: b[p + 7] as u32,
                 tiles: 1,
+                marker: m,
             });
         }
         if m == 0xDA || m == 0xD9 {
@@ -182,6 +256,7 @@ fn j2k(b: &[u8]) -> Result<Declared, String> {
         components: c,
         precision: (ssiz & 0x7F) as u32 + 1,
         tiles,
+        marker: 0,
     })
 }
 

@@ -25,12 +25,8 @@
 
 use std::path::{Path, PathBuf};
 
-use dicom_core::value::Value as DicomValue;
 use dicom_dictionary_std::tags;
-use dicom_encoding::adapters::{PixelDataObject, PixelDataReader};
-use dicom_encoding::transfer_syntax::{Codec, TransferSyntaxIndex};
-use dicom_object::{FileDicomObject, InMemDicomObject, OpenFileOptions};
-use dicom_transfer_syntax_registry::TransferSyntaxRegistry;
+use dicom_object::InMemDicomObject;
 use rayon::prelude::*;
 use voxcast::{Error, Result};
 
@@ -39,7 +35,10 @@ use crate::geom;
 use crate::{Loaded, ReadOptions};
 
 mod codec;
+mod jpeg12;
+mod pixels;
 mod scan;
+mod source;
 
 /// Allowed variation of the gaps between slice positions, relative to their mean.
 const GAP_TOLERANCE: f64 = 0.02;
@@ -64,10 +63,18 @@ struct Header {
     slope: f64,
     inter: f64,
     between: Option<f64>,
-    /// The pixel data the pre-flight walk found (`None`: none, or the walk stopped early).
-    pixels: Option<scan::Pixels>,
+    /// What the pre-flight walk found, and what dicom-rs is to read.
+    plan: scan::Plan,
+    /// PhotometricInterpretation.
+    photometric: String,
     /// The file's length in bytes.
     file_len: u64,
+}
+
+/// A file of a folder that could not be used, and the series the walk saw it in.
+struct Skipped {
+    error: Error,
+    series: Option<String>,
 }
 
 fn s(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<String> {
@@ -106,30 +113,28 @@ fn in_group(
     items(obj, seq).iter().find_map(|i| fs(i, t))
 }
 
-fn header(path: &Path) -> Result<Option<Header>> {
-    let (pixels, file_len) = {
-        let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        let file_len = f.metadata().map_err(|e| Error::io(path, e))?.len();
-        if file_len == 0 {
-            return Ok(None);
-        }
-        // SAFETY: a read-only map, dropped before dicom-rs parses the file (voxcast never
-        // writes to its inputs)
-        let m = unsafe { memmap2::Mmap::map(&f) }.map_err(|e| Error::io(path, e))?;
-        match scan::check(&m, path)? {
-            scan::Scan::NotDicom => return Ok(None),
-            scan::Scan::Walked(px) => (px, file_len),
-        }
+fn header(path: &Path) -> std::result::Result<Option<Header>, Skipped> {
+    let mut series = None;
+    header_in(path, &mut series).map_err(|error| Skipped { error, series })
+}
+
+fn header_in(path: &Path, series: &mut Option<String>) -> Result<Option<Header>> {
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file_len = f.metadata().map_err(|e| Error::io(path, e))?.len();
+    if file_len == 0 {
+        return Ok(None);
+    }
+    // SAFETY: a read-only map (voxcast never writes to its inputs)
+    let m = unsafe { memmap2::Mmap::map(&f) }.map_err(|e| Error::io(path, e))?;
+    let plan = match scan::check(&m, path, series)? {
+        scan::Scan::NotDicom => return Ok(None),
+        scan::Scan::Walked(plan) => plan,
     };
-    // dicom-rs is third-party code on hostile bytes: a panic in it becomes an error here
-    let opened = std::panic::catch_unwind(|| {
-        OpenFileOptions::new()
-            .read_until(tags::PIXEL_DATA)
-            .open_file(path)
-    });
-    let Ok(Ok(obj)) = opened else {
-        return Ok(None); // not DICOM (or unreadable as such): skipped
-    };
+    let obj =
+        source::open(&m, path, &plan, Some(tags::PIXEL_DATA)).map_err(|x| Error::file(path, x))?;
+    if let Some(uid) = s(&obj, tags::SERIES_INSTANCE_UID) {
+        *series = Some(uid);
+    }
     if obj
         .meta()
         .media_storage_sop_class_uid()
@@ -155,8 +160,8 @@ fn header(path: &Path) -> Result<Option<Header>> {
         )));
     }
     let bits = int(&obj, tags::BITS_ALLOCATED).unwrap_or(16);
-    if ![8, 16, 32].contains(&bits) {
-        return Err(e(format!("BitsAllocated: {bits}; 8, 16 or 32 expected")));
+    if ![1, 8, 16, 32].contains(&bits) {
+        return Err(e(format!("BitsAllocated: {bits}; 1, 8, 16 or 32 expected")));
     }
     let stored_bits = int(&obj, tags::BITS_STORED).unwrap_or(bits).clamp(1, bits);
     let shared = tags::SHARED_FUNCTIONAL_GROUPS_SEQUENCE;
@@ -227,9 +232,50 @@ fn header(path: &Path) -> Result<Option<Header>> {
         slope,
         inter,
         between,
-        pixels,
+        photometric: s(&obj, tags::PHOTOMETRIC_INTERPRETATION).unwrap_or_default(),
+        plan,
         file_len,
     }))
+}
+
+/// The warnings about the files of a series: what the pre-flight walk coped with, and
+/// photometric interpretations whose values are not grey levels; each once, with a count.
+fn file_notes(hs: &[Header]) -> Vec<String> {
+    fn add<'a>(notes: &mut Vec<(String, &'a Path, usize)>, note: String, path: &'a Path) {
+        match notes.iter_mut().find(|n| n.0 == note) {
+            Some(n) => n.2 += 1,
+            None => notes.push((note, path, 1)),
+        }
+    }
+    let mut notes: Vec<(String, &Path, usize)> = Vec::new();
+    for h in hs {
+        for n in &h.plan.notes {
+            add(&mut notes, n.clone(), &h.path);
+        }
+        match h.photometric.as_str() {
+            "MONOCHROME1" => add(
+                &mut notes,
+                "PhotometricInterpretation MONOCHROME1 (the lowest value displays white): values kept as stored, so that rescaled units survive; a transfer function that maps high values to dark gives the modality's own look".to_string(),
+                &h.path,
+            ),
+            "PALETTE COLOR" => add(
+                &mut notes,
+                "PhotometricInterpretation PALETTE COLOR: the volume holds the stored palette indices, not intensities (the colour palette is not applied)".to_string(),
+                &h.path,
+            ),
+            _ => {}
+        }
+    }
+    notes
+        .into_iter()
+        .map(|(note, path, n)| {
+            if n == 1 {
+                format!("{}: {note}", path.display())
+            } else {
+                format!("{n} files (e.g. {}): {note}", path.display())
+            }
+        })
+        .collect()
 }
 
 fn walk(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<()> {
@@ -284,29 +330,26 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     } else {
         files.push(path.to_path_buf());
     }
-    let heads: Vec<Result<Option<Header>>> = files.par_iter().map(|f| header(f)).collect();
+    let heads: Vec<_> = files.par_iter().map(|f| header(f)).collect();
     let mut all = Vec::new();
-    let mut skipped: Vec<Error> = Vec::new();
+    let mut skipped: Vec<Skipped> = Vec::new();
     for h in heads {
         match h {
             Ok(Some(h)) => all.push(h),
             Ok(None) => {}
             // in a folder, a file that is not a usable image (a report, a broken file) is
-            // skipped; a missing slice of the series then shows as a gap
-            Err(e) if path.is_dir() => skipped.push(e),
-            Err(e) => return Err(e),
+            // skipped, with a warning (naming the series it belonged to, when known)
+            Err(s) if path.is_dir() => skipped.push(s),
+            Err(s) => return Err(s.error),
         }
     }
     if all.is_empty() {
         return Err(match skipped.into_iter().next() {
-            Some(e) => e,
+            Some(s) => s.error,
             None => Error::file(path, "no DICOM image files found"),
         });
     }
     let mut warnings = Vec::new();
-    if let Some(e) = skipped.first() {
-        warnings.push(format!("{} DICOM files skipped, e.g. {e}", skipped.len()));
-    }
     // Group by series, and within a series by image size and orientation (as GDCM does): a
     // localizer series holds planes of several orientations, which are no volume together.
     let key = |h: &Header| {
@@ -342,7 +385,29 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
             ),
         ));
     };
-    let chosen = chosen.0.clone();
+    let (chosen, chosen_uid) = (chosen.0.clone(), chosen.1.clone());
+    // a slice of the loaded series that could not be read: the series is incomplete
+    let (ours, others): (Vec<&Skipped>, Vec<&Skipped>) = skipped
+        .iter()
+        .partition(|s| s.series.as_deref() == Some(chosen_uid.as_str()));
+    for s in &ours {
+        warnings.push(format!(
+            "series {chosen_uid} is incomplete: a slice was skipped: {}",
+            s.error
+        ));
+    }
+    if let Some(s) = others.first() {
+        warnings.push(format!(
+            "{} DICOM files skipped{}, e.g. {}",
+            others.len(),
+            if ours.is_empty() {
+                ""
+            } else {
+                " (other series or none known)"
+            },
+            s.error
+        ));
+    }
     if groups.len() > 1 {
         warnings.push(format!(
             "{} series (or orientations within one) in {}: loading {} ({} slices); others: {}",
@@ -363,6 +428,7 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     }
     let hs: Vec<Header> = all.into_iter().filter(|h| key(h) == chosen).collect();
     let first = &hs[0];
+    warnings.extend(file_notes(&hs));
     for h in &hs[1..] {
         if (h.rows, h.cols, h.bits, h.signed) != (first.rows, first.cols, first.bits, first.signed)
         {
@@ -505,7 +571,7 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
 
     // decode every file (in parallel), each checked against its header
     let sc = match (first.bits, first.signed) {
-        (8, false) => Scalar::U8,
+        (1, _) | (8, false) => Scalar::U8,
         (8, true) => Scalar::I8,
         (16, false) => Scalar::U16,
         (16, true) => Scalar::I16,
@@ -514,7 +580,7 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     };
     let frame_bytes = rows * cols * sc.size();
     // what the headers claim, against the bytes the files hold, before anything is allocated
-    check_sizes(&hs, frame_bytes, path)?;
+    pixels::check_sizes(&hs, frame_bytes, path)?;
     let mut buf = Buf::zeroed(sc, count, path)?;
     {
         // each slice's place in the volume goes to the file that holds it: the files (and
@@ -532,10 +598,10 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         }
         hs.par_iter()
             .zip(jobs.into_par_iter())
-            .try_for_each(|(h, frames)| decode_file(h, frames, frame_bytes))?;
+            .try_for_each(|(h, frames)| pixels::decode_file(h, frames))?;
     }
     buf.to_native(Endian::Little);
-    mask_bits(&mut buf, first.stored_bits, first.bits);
+    pixels::mask_bits(&mut buf, first.stored_bits, first.bits);
     let same_rescale = hs
         .iter()
         .all(|h| h.slope == first.slope && h.inter == first.inter);
@@ -545,7 +611,7 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         crate::rescale::apply(data, first.slope, first.inter)
     } else {
         warnings.push("slices have different RescaleSlope/Intercept: each applied, float32".into());
-        per_slice_rescale(data, &slices, &hs, rows * cols)
+        pixels::per_slice_rescale(data, &slices, &hs, rows * cols)
     };
     let volume = crate::make_volume(grid, data, path)?;
     Ok(Loaded {
@@ -555,237 +621,4 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         rescale,
         warnings,
     })
-}
-
-/// A compressed series may decode to at most this many bytes per byte of compressed data
-/// present (beyond, it is taken for a corrupt or hostile "decompression bomb")…
-const MAX_RATIO: u64 = 1024;
-/// …or to this many bytes in all, whatever the ratio (a blank 4096² float frame).
-const FREE_BYTES: u64 = 64 << 20;
-/// The smallest tile of a JPEG 2000 codestream: its SOT and SOD markers.
-const J2K_TILE_BYTES: u64 = 14;
-
-/// Checks what the headers claim (frames × rows × columns × bytes) against the pixel data the
-/// files really hold, as the pre-flight walk measured them: native pixel data must hold every
-/// frame, an encapsulated one a fragment per frame at least, and the compressed files of the
-/// series may not decode to more than [`MAX_RATIO`] times their bytes (or [`FREE_BYTES`]).
-fn check_sizes(hs: &[Header], frame_bytes: usize, path: &Path) -> Result<()> {
-    let (mut need_c, mut have_c, mut frames_c) = (0u64, 0u64, 0u64);
-    for h in hs {
-        let need = (frame_bytes as u64).saturating_mul(h.frames as u64);
-        match h.pixels {
-            Some(px) if !px.encapsulated => {
-                if px.bytes < need {
-                    return Err(Error::file(
-                        &h.path,
-                        format!(
-                            "PixelData: {} bytes, but {} frames of {}×{} at {} bits need {need}",
-                            px.bytes, h.frames, h.cols, h.rows, h.bits
-                        ),
-                    ));
-                }
-            }
-            Some(px) => {
-                if px.fragments < h.frames as u64 {
-                    return Err(Error::file(
-                        &h.path,
-                        format!(
-                            "NumberOfFrames: {}, but the encapsulated PixelData holds {} fragments (a frame needs one at least)",
-                            h.frames, px.fragments
-                        ),
-                    ));
-                }
-                need_c = need_c.saturating_add(need);
-                have_c = have_c.saturating_add(px.bytes);
-                frames_c += h.frames as u64;
-            }
-            // not located by the walk: bounded by the whole file
-            None => {
-                need_c = need_c.saturating_add(need);
-                have_c = have_c.saturating_add(h.file_len);
-                frames_c += h.frames as u64;
-            }
-        }
-    }
-    if need_c > FREE_BYTES.max(have_c.saturating_mul(MAX_RATIO)) {
-        return Err(Error::file(
-            path,
-            format!(
-                "PixelData: {frames_c} compressed frames of {}×{} would decode to {need_c} bytes from {have_c} bytes of compressed data (more than {MAX_RATIO}:1): corrupt or hostile file",
-                hs[0].cols, hs[0].rows
-            ),
-        ));
-    }
-    Ok(())
-}
-
-/// Decodes the frames `frames` (frame number, place in the volume) of one file into their
-/// places, as little-endian bytes.
-fn decode_file(h: &Header, mut frames: Vec<(usize, &mut [u8])>, frame_bytes: usize) -> Result<()> {
-    let e = |m: String| Error::file(&h.path, m);
-    // dicom-rs on hostile bytes: a panic is a corrupt file (as in `header`)
-    let obj = match std::panic::catch_unwind(|| dicom_object::open_file(&h.path)) {
-        Ok(Ok(o)) => o,
-        Ok(Err(x)) => return Err(e(format!("DICOM: {x}"))),
-        Err(_) => return Err(e("DICOM: corrupt file (the parser failed)".into())),
-    };
-    let uid = obj
-        .meta()
-        .transfer_syntax()
-        .trim_end_matches('\0')
-        .to_string();
-    let ts = TransferSyntaxRegistry
-        .get(&uid)
-        .ok_or_else(|| e(format!("TransferSyntaxUID: {uid} is not known")))?;
-    let px = obj
-        .element_opt(tags::PIXEL_DATA)
-        .ok()
-        .flatten()
-        .ok_or_else(|| e("PixelData: missing".into()))?;
-    match px.value() {
-        DicomValue::Primitive(v) => {
-            // native: every frame in a row (dicom-rs reads big-endian values into this
-            // machine's order)
-            let data = v.to_bytes();
-            let need = frame_bytes * h.frames;
-            if data.len() < need {
-                return Err(e(format!(
-                    "PixelData: {} bytes, {} frames of {}×{} need {need}",
-                    data.len(),
-                    h.frames,
-                    h.cols,
-                    h.rows
-                )));
-            }
-            for (f, dst) in frames {
-                dst.copy_from_slice(&data[f * frame_bytes..(f + 1) * frame_bytes]);
-            }
-            Ok(())
-        }
-        DicomValue::PixelSequence(seq) => {
-            let Codec::EncapsulatedPixelData(Some(reader), _) = ts.codec() else {
-                if uid.starts_with("1.2.840.10008.1.2.4.80")
-                    || uid.starts_with("1.2.840.10008.1.2.4.81")
-                {
-                    return Err(e("TransferSyntaxUID: JPEG-LS, and this build of voxcast-io has no JPEG-LS decoder (its `jpeg-ls` feature, CharLS, needs CMake and a C++ compiler); convert the series, e.g. with gdcmconv --raw".into()));
-                }
-                return Err(e(format!(
-                    "TransferSyntaxUID: {uid} ({}): no decoder for its pixel data",
-                    ts.name()
-                )));
-            };
-            if seq.fragments().len() < h.frames {
-                return Err(e(format!(
-                    "NumberOfFrames: {}, but the encapsulated PixelData holds {} fragments",
-                    h.frames,
-                    seq.fragments().len()
-                )));
-            }
-            let family = codec::family(&uid);
-            frames
-                .par_iter_mut()
-                .try_for_each(|(f, dst)| decode_frame(&obj, &**reader, family, *f, dst, h, &uid))
-        }
-        DicomValue::Sequence(_) => Err(e("PixelData: a sequence, not pixel data".into())),
-    }
-}
-
-/// Decodes frame `f` of `obj` into `dst` after checking its codestream's header against the
-/// DICOM header.
-fn decode_frame(
-    obj: &FileDicomObject<InMemDicomObject>,
-    reader: &(dyn PixelDataReader + Send + Sync),
-    family: Option<codec::Family>,
-    f: usize,
-    dst: &mut [u8],
-    h: &Header,
-    uid: &str,
-) -> Result<()> {
-    let e = |m: String| Error::file(&h.path, format!("PixelData ({uid}) frame {f}: {m}"));
-    if let Some(family) = family {
-        let bytes = obj
-            .frame_pixel_data(f as u32)
-            .ok_or_else(|| e("not found among the fragments (basic offset table?)".into()))?;
-        let d = codec::declared(family, &bytes).map_err(e)?;
-        if (d.width as usize, d.height as usize, d.components) != (h.cols, h.rows, 1)
-            || d.precision > h.bits as u32
-        {
-            return Err(e(format!(
-                "the codestream says {}×{}, {} component(s) of {} bits; Columns/Rows/SamplesPerPixel/BitsAllocated say {}×{}, 1 of {}",
-                d.width, d.height, d.components, d.precision, h.cols, h.rows, h.bits
-            )));
-        }
-        if d.tiles > (bytes.len() as u64 / J2K_TILE_BYTES).max(1) {
-            return Err(e(format!(
-                "the codestream claims {} tiles in {} bytes",
-                d.tiles,
-                bytes.len()
-            )));
-        }
-    }
-    if uid == codec::RLE_LOSSLESS {
-        let bytes = obj
-            .frame_pixel_data(f as u32)
-            .ok_or_else(|| e("not found among the fragments".into()))?;
-        codec::rle_header(&bytes, u32::from(h.bits).div_ceil(8)).map_err(e)?;
-    }
-    let mut out = Vec::new();
-    // the decoders are third-party code (some of it C) on hostile bytes; dicom-pixeldata 0.10's
-    // RLE decoder panicked on fuzzed data (an out-of-bounds index): a panic is a corrupt file
-    let done = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        reader.decode_frame(obj, f as u32, &mut out)
-    }));
-    match done {
-        Ok(Ok(())) => {}
-        Ok(Err(x)) => return Err(e(x.to_string())),
-        Err(_) => return Err(e("corrupt compressed data (the decoder failed)".into())),
-    }
-    if out.len() < dst.len() {
-        return Err(e(format!(
-            "{} bytes decoded, {}×{} need {}",
-            out.len(),
-            h.cols,
-            h.rows,
-            dst.len()
-        )));
-    }
-    dst.copy_from_slice(&out[..dst.len()]);
-    Ok(())
-}
-
-/// Clears bits above BitsStored (unsigned) or sign-extends from it (signed).
-fn mask_bits(b: &mut Buf, stored: u16, alloc: u16) {
-    if stored >= alloc {
-        return;
-    }
-    let sh = alloc - stored;
-    match b {
-        Buf::U8(v) => v.iter_mut().for_each(|x| *x &= (1u8 << stored) - 1),
-        Buf::I8(v) => v.iter_mut().for_each(|x| *x = (*x << sh) >> sh),
-        Buf::U16(v) => v.iter_mut().for_each(|x| *x &= (1u16 << stored) - 1),
-        Buf::I16(v) => v.iter_mut().for_each(|x| *x = (*x << sh) >> sh),
-        Buf::U32(v) => v.iter_mut().for_each(|x| *x &= (1u32 << stored) - 1),
-        Buf::I32(v) => v.iter_mut().for_each(|x| *x = (*x << sh) >> sh),
-        _ => {}
-    }
-}
-
-fn per_slice_rescale(
-    data: voxcast::VoxelData,
-    slices: &[(usize, usize, Option<[f64; 3]>)],
-    hs: &[Header],
-    per: usize,
-) -> (voxcast::VoxelData, Option<crate::Rescale>) {
-    let mut out = vec![0f32; data.len()];
-    voxcast::huge_pages::advise_huge_pages(&mut out);
-    for (k, (hi, _, _)) in slices.iter().enumerate() {
-        let (m, b) = (hs[*hi].slope, hs[*hi].inter);
-        for i in k * per..(k + 1) * per {
-            out[i] = (data.get_f32(i) as f64 * m + b) as f32;
-        }
-    }
-    (
-        voxcast::volume::IntoVoxelData::into_voxel_data(voxcast::Voxels::from_vec(out)),
-        None,
-    )
 }
