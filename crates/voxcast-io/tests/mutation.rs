@@ -369,6 +369,13 @@ fn write_fuzz_seeds() {
         }
     }
     seeds.push(("stack.tif".into(), t.into_inner()));
+    // and the inputs that once failed (hostile shapes the fuzzer should start from)
+    let regressions = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
+    for e in std::fs::read_dir(regressions).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        seeds.push((name, std::fs::read(&p).unwrap()));
+    }
     for (name, b) in seeds {
         if let Some(target) = fuzz_target_of(&name) {
             let d = out.join(target);

@@ -25,6 +25,7 @@
 
 use std::path::{Path, PathBuf};
 
+use dicom_core::{PrimitiveValue, VR};
 use dicom_dictionary_std::tags;
 use dicom_object::InMemDicomObject;
 use rayon::prelude::*;
@@ -67,6 +68,8 @@ struct Header {
     plan: scan::Plan,
     /// PhotometricInterpretation.
     photometric: String,
+    /// A ModalityLUTSequence (a lookup table in place of RescaleSlope/Intercept).
+    modality_lut: bool,
     /// The file's length in bytes.
     file_len: u64,
 }
@@ -77,25 +80,62 @@ struct Skipped {
     series: Option<String>,
 }
 
+/// The value of element `t`. An element of VR UN with a standard tag (written by a tool
+/// that did not know it, as in pydicom's `explicit_VR-UN.dcm`) is decoded by the
+/// dictionary's VR, as pydicom does: its bytes are the value in little endian.
+fn prim(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<PrimitiveValue> {
+    use dicom_core::dictionary::{DataDictionary, DataDictionaryEntry};
+    let e = obj.element_opt(t).ok().flatten()?;
+    if e.vr() != VR::UN {
+        return e.value().primitive().cloned();
+    }
+    let b = e.to_bytes().ok()?;
+    let vr = dicom_dictionary_std::StandardDataDictionary
+        .by_tag(t)?
+        .vr()
+        .relaxed();
+    let words = |n: usize| b.chunks_exact(n);
+    Some(match vr {
+        VR::US => PrimitiveValue::U16(words(2).map(|w| u16::from_le_bytes([w[0], w[1]])).collect()),
+        VR::SS => PrimitiveValue::I16(words(2).map(|w| i16::from_le_bytes([w[0], w[1]])).collect()),
+        VR::UL => PrimitiveValue::U32(
+            words(4)
+                .map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]))
+                .collect(),
+        ),
+        VR::SL => PrimitiveValue::I32(
+            words(4)
+                .map(|w| i32::from_le_bytes([w[0], w[1], w[2], w[3]]))
+                .collect(),
+        ),
+        VR::FD => PrimitiveValue::F64(
+            words(8)
+                .map(|w| f64::from_le_bytes(w.try_into().unwrap_or([0; 8])))
+                .collect(),
+        ),
+        VR::FL => PrimitiveValue::F32(
+            words(4)
+                .map(|w| f32::from_le_bytes([w[0], w[1], w[2], w[3]]))
+                .collect(),
+        ),
+        VR::SQ | VR::OB | VR::OW | VR::UN | VR::OF | VR::OD | VR::OL | VR::OV => return None,
+        // text
+        _ => {
+            let text = String::from_utf8_lossy(&b).to_string();
+            PrimitiveValue::Strs(text.split('\\').map(str::to_string).collect())
+        }
+    })
+}
 fn s(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<String> {
-    obj.element_opt(t)
-        .ok()
-        .flatten()
-        .and_then(|e| e.to_str().ok())
-        .map(|v| v.trim().trim_end_matches('\0').to_string())
+    prim(obj, t).map(|v| v.to_str().trim().trim_end_matches('\0').to_string())
 }
 fn fs(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<Vec<f64>> {
-    obj.element_opt(t)
-        .ok()
-        .flatten()
-        .and_then(|e| e.to_multi_float64().ok())
+    prim(obj, t)
+        .and_then(|v| v.to_multi_float64().ok())
         .filter(|v| v.iter().all(|x| x.is_finite()))
 }
 fn int(obj: &InMemDicomObject, t: dicom_object::Tag) -> Option<i64> {
-    obj.element_opt(t)
-        .ok()
-        .flatten()
-        .and_then(|e| e.to_int::<i64>().ok())
+    prim(obj, t).and_then(|v| v.to_int::<i64>().ok())
 }
 fn items(obj: &InMemDicomObject, t: dicom_object::Tag) -> &[InMemDicomObject] {
     obj.element_opt(t)
@@ -233,6 +273,7 @@ fn header_in(path: &Path, series: &mut Option<String>) -> Result<Option<Header>>
         inter,
         between,
         photometric: s(&obj, tags::PHOTOMETRIC_INTERPRETATION).unwrap_or_default(),
+        modality_lut: !items(&obj, tags::MODALITY_LUT_SEQUENCE).is_empty(),
         plan,
         file_len,
     }))
@@ -264,6 +305,13 @@ fn file_notes(hs: &[Header]) -> Vec<String> {
                 &h.path,
             ),
             _ => {}
+        }
+        if h.modality_lut {
+            add(
+                &mut notes,
+                "a ModalityLUTSequence maps the stored values to output units: it is not applied (stored values loaded)".to_string(),
+                &h.path,
+            );
         }
     }
     notes

@@ -213,7 +213,7 @@ pub(crate) fn check(b: &[u8], path: &Path, series: &mut Option<String>) -> Resul
         std::io::Read::read_to_end(&mut z, &mut inflated)
             .map_err(|e| Error::file(path, format!("DICOM deflated data set: {e}")))?;
         let mut inner = Plan::default();
-        walk(&inflated, 0, false, false, path, &mut inner, series)?;
+        walk(&inflated, 0, true, false, path, &mut inner, series)?;
         if !inner.hidden.is_empty() {
             let (s, _) = inner.hidden[0];
             return Err(Error::file(
