@@ -18,10 +18,14 @@
 //!   a sheared affine (k is not perpendicular to the slices), with a warning.
 //! * RescaleSlope/Intercept are applied by [`crate::rescale::apply`] (uint16 CT with intercept
 //!   −1024 becomes int16 Hounsfield units); slices with different rescales become float32.
-//! * Pixel data: native (little and big endian), RLE, JPEG baseline/extended/lossless (pure
-//!   Rust) and JPEG 2000 (the C OpenJPEG, built from source by `openjpeg-sys`). JPEG-LS needs
-//!   CharLS (C++) and is refused clearly.
-//!   Greyscale only (SamplesPerPixel 1), 8/16/32 bits allocated.
+//! * Pixel data: native (little and big endian, read straight from the file), RLE (decoded
+//!   here), JPEG baseline/extended/lossless (pure Rust; 12-bit lossy JPEG through
+//!   libjpeg-turbo) and JPEG 2000 (the C OpenJPEG, built from source by `openjpeg-sys`).
+//!   JPEG-LS needs CharLS (C++). Greyscale only (SamplesPerPixel 1), BitsAllocated 1
+//!   (bit-packed), 8, 16 or 32. MONOCHROME1 and PALETTE COLOR keep their stored values, with a
+//!   warning; see docs/formats.md.
+//! * Hostile or unusual files: see [`scan`] (the pre-flight walk) and [`source`] (what
+//!   dicom-rs is given to parse).
 
 use std::path::{Path, PathBuf};
 

@@ -281,14 +281,16 @@ fn walk(
     plan: &mut Plan,
     series: &mut Option<String>,
 ) -> Result<()> {
-    let r16 = |p: usize| {
+    // inside a hidden UN element the data are implicit VR little endian, whatever the file's
+    // byte order (PS3.5 6.2.2)
+    let r16 = |p: usize, big: bool| {
         if big {
             u16::from_be_bytes([b[p], b[p + 1]])
         } else {
             u16::from_le_bytes([b[p], b[p + 1]])
         }
     };
-    let r32 = |p: usize| {
+    let r32 = |p: usize, big: bool| {
         if big {
             u32::from_be_bytes([b[p], b[p + 1], b[p + 2], b[p + 3]])
         } else {
@@ -339,9 +341,10 @@ fn walk(
         }
         let top_implicit = stack.last().is_some_and(|l| l.implicit);
         let in_fragments = stack.last().is_some_and(|l| l.fragments);
-        let tag = (r16(p), r16(p + 2));
+        let be = big && !top_implicit;
+        let tag = (r16(p, be), r16(p + 2, be));
         if tag.0 == 0xFFFE {
-            let len = r32(p + 4);
+            let len = r32(p + 4, be);
             p += 8;
             match tag.1 {
                 0xE000 if in_fragments => {
@@ -420,15 +423,15 @@ fn walk(
         let (vr, len, hdr) = if explicit_here {
             let vr = [b[p + 4], b[p + 5]];
             if SHORT.contains(&&vr) {
-                (Some(vr), r16(p + 6) as u32, 8)
+                (Some(vr), r16(p + 6, be) as u32, 8)
             } else if p + 12 <= b.len() {
                 // long VRs, and unknown ones, which dicom-rs also reads with a 4-byte length
-                (Some(vr), r32(p + 8), 12)
+                (Some(vr), r32(p + 8, be), 12)
             } else {
                 return Err(lie(path, tag, 0, b.len() - p));
             }
         } else {
-            (None, r32(p + 4), 8)
+            (None, r32(p + 4, be), 8)
         };
         p += hdr;
         if len == UNDEFINED {
