@@ -315,8 +315,16 @@ fn a_slice_skipped_from_the_series_is_named_in_a_warning() {
         }
         std::fs::write(d.join(format!("s{k}.dcm")), b).unwrap();
     }
-    // a report of no series
+    // a broken file of no known series, and a non-image object of the same series (no
+    // slice of it)
     std::fs::write(d.join("other.dcm"), b"DICM but no more").unwrap();
+    let report = dicom_el(
+        Enc::ExplicitLe,
+        (0x0020, 0x000E),
+        b"UI",
+        Some(&dicom_text("1.2.78", true)),
+    );
+    std::fs::write(d.join("report.dcm"), dicom_raw(EXPLICIT_LE, &report)).unwrap();
     let f = read(&d, &ReadOptions::default()).unwrap();
     assert_eq!(f.volume.grid().dims, [3, 2, 3]);
     let w: Vec<&String> = f

@@ -188,7 +188,11 @@ fn header_in(path: &Path, series: &mut Option<String>) -> Result<Option<Header>>
         return Ok(None); // DICOMDIR
     }
     let e = |m: String| Error::file(path, m);
-    let rows = int(&obj, tags::ROWS).ok_or_else(|| e("Rows: missing (not an image)".into()))?;
+    let Some(rows) = int(&obj, tags::ROWS) else {
+        // a report or other non-image object: no slice of its series is missing
+        *series = None;
+        return Err(e("Rows: missing (not an image)".into()));
+    };
     let cols = int(&obj, tags::COLUMNS).ok_or_else(|| e("Columns: missing".into()))?;
     if !(1..=65535).contains(&rows) || !(1..=65535).contains(&cols) {
         return Err(e(format!("Rows/Columns: {rows}×{cols}")));
