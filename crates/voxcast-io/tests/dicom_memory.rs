@@ -168,6 +168,16 @@ fn a_private_un_sequence_of_undefined_length_costs_nothing() {
 }
 
 #[test]
+fn a_un_element_of_defined_length_hiding_a_sequence_is_bytes() {
+    // its items (implicit VR, with a 3.7 GB-looking word inside) are never parsed
+    let mut inner = un_sequence(3);
+    inner.drain(..12);
+    let extra = dicom_el(Enc::ExplicitLe, (0x0009, 0x1010), b"UN", Some(&inner));
+    let f = in_proportion("un-defined-length", &image_after(extra)).unwrap();
+    assert_eq!(values(&f)[4], 1004.0);
+}
+
+#[test]
 fn nested_undefined_length_items_inside_un() {
     let f = in_proportion("un-nested-40", &image_after(un_sequence(40))).unwrap();
     assert_eq!(values(&f)[5], 1005.0);
