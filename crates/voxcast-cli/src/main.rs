@@ -7,6 +7,7 @@ mod info;
 mod overrides;
 mod progress;
 mod render;
+mod view;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -36,6 +37,8 @@ enum Command {
     Info(info::Args),
     /// Convert a volume file to NRRD, NIfTI or NumPy (chosen by the output's extension).
     Convert(convert::Args),
+    /// Look at a volume live in the browser: a local server for an interactive page.
+    View(view::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +48,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => bench::run(a),
         Command::Info(a) => info::run(a),
         Command::Convert(a) => convert::run(a),
+        Command::View(a) => view::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -65,20 +65,28 @@ impl Image {
     /// Writes a PNG: opaque RGB over `background` when given, else straight-alpha RGBA. The
     /// file appears whole or not at all (written to a temporary file, then renamed).
     pub fn write_png(&self, path: &Path, background: Option<[f32; 3]>) -> Result<()> {
+        write_atomically(path, |w| self.encode_png(w, background))
+    }
+
+    /// Encodes the PNG that [`Image::write_png`] writes into `w` (the viewer sends these
+    /// bytes, so its lossless frames and the CLI's files are the same image).
+    pub fn encode_png(
+        &self,
+        w: &mut dyn Write,
+        background: Option<[f32; 3]>,
+    ) -> std::io::Result<()> {
         let (data, color) = match background {
             Some(bg) => (self.to_rgb8_over(bg), png::ColorType::Rgb),
             None => (self.to_rgba8(), png::ColorType::Rgba),
         };
-        write_atomically(path, |w| {
-            let mut enc = png::Encoder::new(w, self.width, self.height);
-            enc.set_color(color);
-            enc.set_depth(png::BitDepth::Eight);
-            let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-            writer
-                .write_image_data(&data)
-                .map_err(std::io::Error::other)?;
-            writer.finish().map_err(std::io::Error::other)
-        })
+        let mut enc = png::Encoder::new(w, self.width, self.height);
+        enc.set_color(color);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(std::io::Error::other)?;
+        writer
+            .write_image_data(&data)
+            .map_err(std::io::Error::other)?;
+        writer.finish().map_err(std::io::Error::other)
     }
 }
 

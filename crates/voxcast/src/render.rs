@@ -2,6 +2,7 @@
 //! renders frames in tiles over a thread pool. Every pixel is computed independently, so the
 //! image is bit-identical whatever the thread count.
 
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use glam::DVec3;
@@ -271,10 +272,17 @@ impl Renderer {
         let mut scene = self.scene.clone();
         scene.transfer_function = spec;
         scene.validate()?;
-        let tf = scene.transfer_function.resolve()?;
-        let (lut, display_lut, preintegrated, gradient_opacity) = tables(&scene, &self.volume, &tf);
+        self.tf = scene.transfer_function.resolve()?;
         self.scene = scene;
-        self.tf = tf;
+        self.reclassify();
+        Ok(())
+    }
+
+    /// Rebuilds what depends on the classification (tables, occupancy, PARC boxes, the
+    /// pyramid's classes) under the current scene; the per-volume structures stay.
+    fn reclassify(&mut self) {
+        let (lut, display_lut, preintegrated, gradient_opacity) =
+            tables(&self.scene, &self.volume, &self.tf);
         self.lut = lut;
         self.display_lut = display_lut;
         self.preintegrated = preintegrated;
@@ -294,6 +302,49 @@ impl Renderer {
                 .pool
                 .install(|| PyramidClass::build(&pyramid, &self.display_lut));
             self.pyramid = Some((pyramid, class));
+        }
+    }
+
+    /// Replaces the render settings, redoing only what they change: shading, jitter, early
+    /// termination, refinement and the lossy thresholds nothing at all (the integrator reads
+    /// them per frame); step, classification and the iso value the classification work of
+    /// [`Renderer::set_transfer_function`]; interpolation, mode, compositing and acceleration
+    /// the per-volume structures they select (prefilter, macrocells, pyramids). What an
+    /// interactive view calls to trade the step for speed while the camera moves.
+    pub fn set_render(&mut self, render: crate::scene::RenderSpec) -> Result<()> {
+        let mut scene = self.scene.clone();
+        scene.render = render;
+        scene.validate()?;
+        let old = std::mem::replace(&mut self.scene, scene);
+        let (o, n) = (&old.render, &self.scene.render);
+        let structural = o.interpolation != n.interpolation
+            || o.mode != n.mode
+            || o.compositing != n.compositing
+            || o.acceleration != n.acceleration;
+        let classification =
+            o.step != n.step || o.classification != n.classification || o.iso_value != n.iso_value;
+        if o.interpolation != n.interpolation {
+            let dims = self.volume.grid().dims;
+            self.coefficients = (n.interpolation == Interpolation::Tricubic).then(|| {
+                self.pool
+                    .install(|| with_voxels!(self.volume.data(), |v| prefilter_bspline(v, dims)))
+            });
+        }
+        if structural {
+            let (lut, display_lut, preintegrated, gradient_opacity) =
+                tables(&self.scene, &self.volume, &self.tf);
+            self.lut = lut;
+            self.display_lut = display_lut;
+            self.preintegrated = preintegrated;
+            self.gradient_opacity = gradient_opacity;
+            self.skipping = self.build_skipping();
+            self.parc = match (&self.skipping, self.scene.render.acceleration.parc) {
+                (Some((_, o)), true) => Some(self.pool.install(|| ParcBoxes::build(o))),
+                _ => None,
+            };
+            self.pyramid = self.build_pyramid();
+        } else if classification {
+            self.reclassify();
         }
         Ok(())
     }
@@ -396,6 +447,30 @@ impl Renderer {
 
     /// Renders one frame.
     pub fn render(&self, progress: Option<Progress>) -> Frame {
+        self.render_until(progress, None)
+            .expect("a frame without a cancel flag always completes")
+    }
+
+    /// Renders one frame unless `cancel` is set before it is done: the threads look at the
+    /// flag before each tile, so a newer request ends the frame in flight within a tile's
+    /// time (an interactive view's "latest wins"). `None` when cancelled; a frame that
+    /// completes is bit-identical to [`Renderer::render`]'s.
+    pub fn render_cancellable(
+        &self,
+        progress: Option<Progress>,
+        cancel: &AtomicBool,
+    ) -> Option<Frame> {
+        self.render_until(progress, Some(cancel))
+    }
+
+    fn render_until(
+        &self,
+        progress: Option<Progress>,
+        cancel: Option<&AtomicBool>,
+    ) -> Option<Frame> {
+        if cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
+            return None;
+        }
         let bounds = self.depth_bounds();
         let bounds = bounds.as_ref();
         match &self.skipping {
@@ -405,10 +480,10 @@ impl Renderer {
                     margin: self.integrator().step,
                 };
                 with_field!(self, |field| self
-                    .render_with(field, &skip, bounds, progress))
+                    .render_with(field, &skip, bounds, progress, cancel))
             }
             _ => with_field!(self, |field| self
-                .render_with(field, &WholeRay, bounds, progress)),
+                .render_with(field, &WholeRay, bounds, progress, cancel)),
         }
     }
 
@@ -513,7 +588,8 @@ impl Renderer {
     /// analytic field, say, as the reference that filters are measured against). The field
     /// is addressed in this volume's grid indices.
     pub fn render_field<F: Field>(&self, field: &F) -> Frame {
-        self.render_with(field, &WholeRay, None, None)
+        self.render_with(field, &WholeRay, None, None, None)
+            .expect("a frame without a cancel flag always completes")
     }
 }
 

@@ -1,7 +1,7 @@
 //! A frame in tiles over the thread pool: each tile's rays one at a time, or eight at a time
 //! (4×2-pixel packets) where the integrator can take them.
 
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use glam::Vec4;
@@ -29,13 +29,18 @@ impl Renderer {
     /// other's share (rayon's halving of the range left 7–13% of a two-thread frame idle on
     /// ml256-shaded), and consecutive tiles stay neighbours in the volume. Each tile's pixels
     /// go straight into their rows of the image, so no serial pass assembles it.
+    ///
+    /// With `cancel`, each thread looks at the flag before it claims a tile and stops once it
+    /// is set: the frame then ends within one tile's time and is `None`. A frame that is not
+    /// cancelled is the same image either way (the flag decides only whether tiles are taken).
     pub(super) fn render_with<F: Field, I: IntervalIterator>(
         &self,
         field: &F,
         intervals: &I,
         bounds: Option<&DepthBounds>,
         progress: Option<Progress>,
-    ) -> Frame {
+        cancel: Option<&AtomicBool>,
+    ) -> Option<Frame> {
         let (w, h) = (self.camera.width, self.camera.height);
         let tiles_x = w.div_ceil(TILE);
         let tiles = (tiles_x * h.div_ceil(TILE)) as usize;
@@ -45,6 +50,7 @@ impl Renderer {
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
         let total = AtomicU64::new(0);
+        let cancelled = AtomicBool::new(false);
         let mut image = Image::new(w, h);
         // A band of TILE rows per lock: tiles of one band copy their rows in turn, briefly.
         let bands: Vec<Mutex<&mut [Vec4]>> = image
@@ -55,6 +61,10 @@ impl Renderer {
         self.pool.broadcast(|_| {
             let mut scratch = Scratch::default();
             loop {
+                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                    cancelled.store(true, Ordering::Relaxed);
+                    break;
+                }
                 let tile = next.fetch_add(1, Ordering::Relaxed);
                 if tile >= tiles {
                     break;
@@ -116,10 +126,13 @@ impl Renderer {
             }
         });
         drop(bands);
-        Frame {
+        if cancelled.into_inner() {
+            return None;
+        }
+        Some(Frame {
             image,
             samples: total.into_inner(),
-        }
+        })
     }
 }
 

@@ -1,0 +1,879 @@
+// voxcast view: the page. The server renders; this script keeps the view state (one scene
+// in the scene schema, minus the volume), turns input into render requests (at most one per
+// animation frame, flagged interactive while input moves), and draws what comes back.
+"use strict";
+(() => {
+  const $ = (id) => document.getElementById(id);
+  const token = new URLSearchParams(location.search).get("token") || "";
+  const api = { frames: [], errors: [], lastFinal: null, hello: null, probe: null, slices: {}, record: false, recorded: [] };
+  window.voxcast = api;
+
+  let hello = null;
+  let state = null; // { transfer_function, camera, image, render }
+  let start = null; // the starting state, for reset
+  let baseTf = null; // the transfer function at shift 0 (explicit points)
+  let shift = 0;
+  let socket = null;
+  let nextId = 1;
+  let dirty = false;
+  let interactive = false;
+  let lastInput = 0;
+  let sentAt = new Map();
+  const viewsSent = new Map();
+  let shotId = null;
+  const hidden = new Map();
+  let crosshair = [0, 0, 0];
+  let sliceWindow = [0, 1];
+  const fpsTimes = [];
+
+  // ---------- connection ----------
+  function connect() {
+    const url = `ws://${location.host}/ws?token=${encodeURIComponent(token)}`;
+    socket = new WebSocket(url);
+    socket.binaryType = "arraybuffer";
+    socket.onmessage = (ev) => (typeof ev.data === "string" ? onText(JSON.parse(ev.data)) : onBinary(ev.data));
+    socket.onclose = () => status("disconnected: reload the page (is `voxcast view` still running?)");
+  }
+  function send(msg) {
+    if (socket && socket.readyState === WebSocket.OPEN) socket.send(JSON.stringify(msg));
+  }
+  function onText(m) {
+    if (m.type === "hello") return onHello(m);
+    if (m.type === "error") {
+      api.errors.push(m);
+      return status("error: " + m.message);
+    }
+    if (m.type === "probe") return onProbe(m);
+    if (m.type === "scene") return download(new Blob([m.json], { type: "application/json" }), "scene.json");
+  }
+  function onBinary(buf) {
+    const dv = new DataView(buf);
+    const n = dv.getUint32(0, true);
+    const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+    const bytes = new Uint8Array(buf, 4 + n);
+    if (header.type === "frame") onFrame(header, bytes);
+    else if (header.type === "slice") onSlice(header, bytes);
+  }
+
+  // ---------- state ----------
+  function clone(v) {
+    return JSON.parse(JSON.stringify(v));
+  }
+  // The transfer function with explicit points (a preset's filled in), as the editor needs.
+  function explicitTf(tf) {
+    const out = clone(tf);
+    if (out.preset) {
+      const p = hello.presets.find((q) => q.name === out.preset);
+      if (p) {
+        out.space = out.space || p.tf.space;
+        out.opacity = out.opacity || p.tf.opacity;
+        out.color = out.color || p.tf.color;
+        out.unit_distance = out.unit_distance || p.tf.unit_distance;
+        if (!out.gradient_opacity && p.tf.gradient_opacity) out.gradient_opacity = p.tf.gradient_opacity;
+      }
+      delete out.preset;
+    }
+    out.space = out.space || "normalized";
+    return out;
+  }
+  function onHello(m) {
+    hello = m;
+    api.hello = m;
+    state = clone(m.scene);
+    start = clone(m.scene);
+    baseTf = explicitTf(state.transfer_function);
+    const fromUrl = cameraFromUrl();
+    if (fromUrl) state.camera = Object.assign(state.camera, fromUrl);
+    const d = m.volume.dims;
+    crosshair = d.map((n) => Math.floor(n / 2));
+    sliceWindow = [m.volume.range[0], m.volume.range[1]];
+    $("view").width = state.image.width;
+    $("view").height = state.image.height;
+    buildControls();
+    applyTf(false);
+    requestSlices();
+    requestRender(false);
+  }
+  function dataRange() {
+    return hello.volume.range;
+  }
+  // TF positions ↔ editor x in [0, 1] over the data range.
+  function toX(p) {
+    if (baseTf.space === "data") {
+      const [lo, hi] = dataRange();
+      return (p - lo) / (hi - lo || 1);
+    }
+    return p;
+  }
+  function fromX(x) {
+    if (baseTf.space === "data") {
+      const [lo, hi] = dataRange();
+      return lo + x * (hi - lo);
+    }
+    return x;
+  }
+  function tfSpan() {
+    if (baseTf.space === "data") {
+      const [lo, hi] = dataRange();
+      return hi - lo;
+    }
+    return 1;
+  }
+  // The shifted function goes to the renderer; the editor edits the unshifted one.
+  function applyTf(render = true, moving = false) {
+    const s = shift * tfSpan();
+    const tf = clone(baseTf);
+    tf.opacity = tf.opacity.map(([p, a]) => [p + s, a]);
+    tf.color = tf.color.map(([p, c]) => [p + s, c]);
+    state.transfer_function = tf;
+    drawTf();
+    if (render) requestRender(moving);
+  }
+  function requestRender(moving) {
+    dirty = true;
+    interactive = moving;
+    if (moving) lastInput = performance.now();
+  }
+  function viewState(image) {
+    const v = clone(state);
+    if (image) v.image = image;
+    return v;
+  }
+  function pump() {
+    if (dirty && hello) {
+      dirty = false;
+      const id = nextId++;
+      sentAt.set(id, performance.now());
+      const view = viewState();
+      viewsSent.set(id, view);
+      if (viewsSent.size > 500) viewsSent.delete(viewsSent.keys().next().value);
+      send({ type: "render", id, interactive, quality: +$("quality").value, view });
+      if (!interactive) saveCameraToUrl();
+    }
+    // Input that stopped without an explicit end (a wheel) gets its final request.
+    if (interactive && performance.now() - lastInput > 150 && !dragging) {
+      interactive = false;
+      dirty = true;
+    }
+    requestAnimationFrame(pump);
+  }
+
+  // ---------- frames ----------
+  async function onFrame(h, bytes) {
+    const t = performance.now();
+    const sent = sentAt.get(h.id);
+    const latency = sent === undefined ? null : t - sent;
+    if (h.level === 0 && sent !== undefined) h.input_to_frame_ms = latency;
+    const blob = new Blob([bytes], { type: h.format === "png" ? "image/png" : "image/jpeg" });
+    h.bytes = bytes.length;
+    h.received_ms = t;
+    api.frames.push(h);
+    if (api.record) api.recorded.push({ header: h, bytes: bytes.slice(), view: viewsSent.get(h.id) });
+    if (api.frames.length > 2000) api.frames.splice(0, 1000);
+    if (hidden.has(h.id)) {
+      if (h.final) {
+        hidden.get(h.id)(bytes.slice());
+        hidden.delete(h.id);
+      }
+      return;
+    }
+    if (h.id === shotId) {
+      if (h.final) {
+        shotId = null;
+        download(blob, "voxcast.png");
+      }
+      return;
+    }
+    if (h.id < latestDrawn) return;
+    latestDrawn = h.id;
+    const img = await createImageBitmap(blob);
+    const c = $("view");
+    const g = c.getContext("2d");
+    g.save();
+    g.fillStyle = cssColor(state.image.background);
+    g.fillRect(0, 0, c.width, c.height);
+    // Coarse frames are drawn stretched with smoothing: upscaled, never blocky.
+    g.imageSmoothingEnabled = true;
+    g.imageSmoothingQuality = "high";
+    g.drawImage(img, 0, 0, c.width, c.height);
+    g.restore();
+    if (!h.final) api.lastCoarse = { id: h.id, header: h, jpeg: bytes.slice(), view: viewsSent.get(h.id) };
+    if (h.final) {
+      api.lastFinal = { id: h.id, header: h, png: bytes.slice(), view: viewsSent.get(h.id) };
+      sentAt.delete(h.id);
+    }
+    fpsTimes.push(t);
+    while (fpsTimes.length && t - fpsTimes[0] > 1000) fpsTimes.shift();
+    const sps = h.samples / Math.max(h.render_ms, 1e-3) / 1e3;
+    const mem = (h.memory_bytes + hello.volume.bytes) / 1048576;
+    status(
+      `${h.final ? "full quality" : "refining"} · pass ${h.level + 1}/${h.levels} · step ×${h.step_factor}` +
+        (h.scale > 1 ? ` · 1/${h.scale} res` : "") +
+        `\nframe ${h.render_ms.toFixed(1)} ms · ${fpsTimes.length} fps · ${sps.toFixed(1)} M samples/s` +
+        (latency !== null ? ` · input→frame ${latency.toFixed(0)} ms` : "") +
+        ` · ${h.format} ${(h.bytes / 1024).toFixed(0)} KiB · memory ${mem.toFixed(1)} MiB · ${h.backend}`
+    );
+  }
+  let latestDrawn = 0;
+  function status(s) {
+    $("status").textContent = s;
+  }
+  function cssColor(rgb) {
+    return `rgb(${rgb.map((v) => Math.round(Math.min(Math.max(v, 0), 1) * 255)).join(",")})`;
+  }
+  function hexColor(rgb) {
+    return "#" + rgb.map((v) => Math.round(Math.min(Math.max(v, 0), 1) * 255).toString(16).padStart(2, "0")).join("");
+  }
+  function fromHex(hex) {
+    return [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16) / 255);
+  }
+  function download(blob, name) {
+    const a = document.createElement("a");
+    a.href = URL.createObjectURL(blob);
+    a.download = name;
+    document.body.appendChild(a);
+    a.click();
+    setTimeout(() => {
+      URL.revokeObjectURL(a.href);
+      a.remove();
+    }, 1000);
+  }
+
+  // ---------- camera ----------
+  const V = {
+    add: (a, b) => a.map((x, i) => x + b[i]),
+    sub: (a, b) => a.map((x, i) => x - b[i]),
+    mul: (a, s) => a.map((x) => x * s),
+    dot: (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2],
+    cross: (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]],
+    norm: (a) => {
+      const l = Math.hypot(...a);
+      return l > 0 ? a.map((x) => x / l) : a;
+    },
+  };
+  // The engine's orbit (camera.rs): azimuth about up, then elevation towards up.
+  function rotate(v, axis, deg) {
+    const r = (deg * Math.PI) / 180, s = Math.sin(r), c = Math.cos(r);
+    const k = V.norm(axis);
+    return V.add(V.add(V.mul(v, c), V.mul(V.cross(k, v), s)), V.mul(k, V.dot(k, v) * (1 - c)));
+  }
+  function eyeDirection(cam) {
+    const d = rotate(V.norm(cam.direction), cam.up, cam.azimuth);
+    const right = V.cross(cam.up, d);
+    if (Math.hypot(...right) < 1e-12) return d;
+    return rotate(d, right, -cam.elevation);
+  }
+  function centre() {
+    const [lo, hi] = hello.volume.bounds;
+    return V.mul(V.add(lo, hi), 0.5);
+  }
+  function diagonal() {
+    const [lo, hi] = hello.volume.bounds;
+    return Math.hypot(...V.sub(hi, lo));
+  }
+  // A person's input changes the orbit form; an explicit eye (from a scene file) is first
+  // turned into it so the turntable can take over.
+  function orbitForm() {
+    const cam = state.camera;
+    if (cam.eye) {
+      const target = cam.target || centre();
+      const d = V.sub(cam.eye, target);
+      cam.direction = V.norm(d);
+      cam.distance_factor = Math.hypot(...d) / diagonal();
+      cam.azimuth = 0;
+      cam.elevation = 0;
+      delete cam.eye;
+    }
+    if (cam.view) {
+      const v = hello.views[cam.view];
+      cam.direction = v.direction;
+      cam.up = v.up;
+      delete cam.view;
+    }
+  }
+  function orbit(dx, dy) {
+    orbitForm();
+    const cam = state.camera;
+    cam.azimuth = wrap(cam.azimuth - dx * 0.4);
+    cam.elevation = Math.max(-89, Math.min(89, cam.elevation + dy * 0.4));
+    requestRender(true);
+  }
+  function wrap(a) {
+    return ((((a + 180) % 360) + 360) % 360) - 180;
+  }
+  function pan(dx, dy) {
+    orbitForm();
+    const cam = state.camera;
+    const d = eyeDirection(cam);
+    const forward = V.mul(d, -1);
+    const right = V.norm(V.cross(forward, cam.up));
+    const up = V.cross(right, forward);
+    const dist = cam.distance_factor * diagonal();
+    const perPixel = (2 * dist * Math.tan((cam.fov_y_deg * Math.PI) / 360)) / state.image.height;
+    const target = cam.target || centre();
+    cam.target = V.add(target, V.add(V.mul(right, -dx * perPixel), V.mul(up, dy * perPixel)));
+    requestRender(true);
+  }
+  function zoom(factor) {
+    orbitForm();
+    const cam = state.camera;
+    cam.distance_factor = Math.max(0.05, Math.min(20, cam.distance_factor * factor));
+    requestRender(true);
+  }
+  function setView(name) {
+    const cam = state.camera;
+    delete cam.eye;
+    delete cam.target;
+    cam.view = name;
+    cam.azimuth = 0;
+    cam.elevation = 0;
+    requestRender(false);
+  }
+  function cameraFromUrl() {
+    const m = /(?:^#|&)camera=([^&]*)/.exec(location.hash);
+    if (!m) return null;
+    try {
+      return JSON.parse(decodeURIComponent(m[1]));
+    } catch (e) {
+      return null;
+    }
+  }
+  function saveCameraToUrl() {
+    const hash = "#camera=" + encodeURIComponent(JSON.stringify(state.camera));
+    history.replaceState(null, "", location.pathname + location.search + hash);
+  }
+
+  let dragging = false;
+  function setupCamera() {
+    const c = $("view");
+    const pointers = new Map();
+    let last = null;
+    let pinch = null;
+    c.addEventListener("contextmenu", (e) => e.preventDefault());
+    c.addEventListener("pointerdown", (e) => {
+      c.setPointerCapture(e.pointerId);
+      pointers.set(e.pointerId, { x: e.clientX, y: e.clientY });
+      last = { x: e.clientX, y: e.clientY, pan: e.button === 1 || e.button === 2 || e.shiftKey };
+      dragging = true;
+      if (pointers.size === 2) pinch = pinchState(pointers);
+    });
+    c.addEventListener("pointermove", (e) => {
+      if (!pointers.has(e.pointerId)) return;
+      pointers.set(e.pointerId, { x: e.clientX, y: e.clientY });
+      if (pointers.size === 2 && pinch) {
+        const now = pinchState(pointers);
+        zoom(pinch.d / Math.max(now.d, 1));
+        pan(now.x - pinch.x, now.y - pinch.y);
+        pinch = now;
+        return;
+      }
+      const dx = e.clientX - last.x, dy = e.clientY - last.y;
+      last.x = e.clientX;
+      last.y = e.clientY;
+      if (dx === 0 && dy === 0) return;
+      if (last.pan) pan(dx, dy);
+      else orbit(dx, dy);
+    });
+    const end = (e) => {
+      if (!pointers.delete(e.pointerId)) return;
+      if (pointers.size < 2) pinch = null;
+      if (pointers.size === 0) {
+        dragging = false;
+        requestRender(false);
+      }
+    };
+    c.addEventListener("pointerup", end);
+    c.addEventListener("pointercancel", end);
+    c.addEventListener("wheel", (e) => {
+      e.preventDefault();
+      zoom(Math.exp(e.deltaY * 0.001));
+    }, { passive: false });
+    c.addEventListener("dblclick", () => {
+      delete state.camera.target;
+      requestRender(false);
+    });
+  }
+  function pinchState(pointers) {
+    const [a, b] = [...pointers.values()];
+    return { d: Math.hypot(a.x - b.x, a.y - b.y), x: (a.x + b.x) / 2, y: (a.y + b.y) / 2 };
+  }
+
+  // ---------- controls ----------
+  function bind(id, get, set, event = "input") {
+    const el = $(id);
+    get(el);
+    el.addEventListener(event, () => {
+      set(el);
+      requestRender(event === "input" && el.type === "range");
+    });
+    if (el.type === "range") el.addEventListener("change", () => requestRender(false));
+  }
+  function buildControls() {
+    const r = state.render, sh = r.shading;
+    bind("projection", (e) => (e.value = state.camera.projection), (e) => (state.camera.projection = e.value), "change");
+    bind("mode", (e) => (e.value = r.mode), (e) => {
+      r.mode = e.value;
+      if (r.mode === "isosurface" && r.iso_value === undefined) r.iso_value = +$("iso").value;
+      if (isProjection()) windowTf();
+      showIso();
+    }, "change");
+    const [lo, hi] = dataRange();
+    const isoSpace = () => baseTf.space;
+    const iso = $("iso");
+    if (isoSpace() === "data") {
+      iso.min = lo;
+      iso.max = hi;
+      iso.step = (hi - lo) / 1000 || 0.001;
+    }
+    bind("iso", (e) => (e.value = r.iso_value !== undefined ? r.iso_value : (+e.min + +e.max) / 2), (e) => {
+      r.iso_value = +e.value;
+      $("iso-out").textContent = (+e.value).toPrecision(4);
+    });
+    showIso();
+    bind("interpolation", (e) => (e.value = r.interpolation), (e) => (r.interpolation = e.value), "change");
+    bind("classification", (e) => (e.value = r.classification), (e) => (r.classification = e.value), "change");
+    bind("shading", (e) => (e.checked = sh.enabled), (e) => (sh.enabled = e.checked), "change");
+    bind("light", (e) => (e.value = sh.light), (e) => {
+      sh.light = e.value;
+      if (sh.light === "directional" && !sh.light_direction) sh.light_direction = eyeDirection(state.camera);
+    }, "change");
+    for (const k of ["ambient", "diffuse", "specular"]) bind(k, (e) => (e.value = sh[k]), (e) => (sh[k] = +e.value));
+    bind("step", (e) => {
+      e.min = Math.max(hello.limits.min_step, 0.1);
+      e.value = r.step;
+      $("step-out").textContent = r.step;
+    }, (e) => {
+      r.step = +e.value;
+      $("step-out").textContent = e.value;
+    });
+    $("quality").addEventListener("input", () => ($("quality-out").textContent = $("quality").value));
+    bind("background", (e) => (e.value = hexColor(state.image.background)), (e) => {
+      state.image.background = fromHex(e.value);
+      state.image.composite_background = true;
+    });
+    for (const b of document.querySelectorAll("#views button[data-view]")) {
+      b.addEventListener("click", () => setView(b.dataset.view));
+    }
+    $("reset").addEventListener("click", () => {
+      state.camera = clone(start.camera);
+      requestRender(false);
+    });
+    const preset = $("preset");
+    preset.innerHTML = '<option value="">—</option>' + hello.presets.map((p) => `<option title="${p.description}">${p.name}</option>`).join("");
+    preset.value = start.transfer_function.preset || "";
+    preset.addEventListener("change", () => {
+      if (!preset.value) return;
+      baseTf = explicitTf({ preset: preset.value });
+      shift = 0;
+      $("shift").value = 0;
+      $("shift-out").textContent = "0";
+      $("gradient-opacity").checked = !!baseTf.gradient_opacity;
+      applyTf();
+    });
+    const cm = $("colormap");
+    cm.innerHTML = '<option value="">—</option>' + Object.keys(COLORMAPS).map((n) => `<option>${n}</option>`).join("");
+    cm.addEventListener("change", () => {
+      if (!cm.value) return;
+      const stops = COLORMAPS[cm.value];
+      // The map spans the opacity curve's extent (or the whole range without one).
+      const xs = baseTf.opacity.filter(([, a]) => a > 0).map(([p]) => toX(p));
+      const x0 = xs.length ? Math.max(0, Math.min(...xs) - 0.02) : 0;
+      const x1 = xs.length ? Math.min(1, Math.max(...xs) + 0.02) : 1;
+      baseTf.color = stops.map((c, i) => [fromX(x0 + ((x1 - x0) * i) / (stops.length - 1)), c]);
+      applyTf();
+    });
+    bind("shift", () => {}, (e) => {
+      shift = +e.value;
+      $("shift-out").textContent = (shift * tfSpan()).toPrecision(3);
+      applyTf(false);
+    });
+    bind("gradient-opacity", (e) => (e.checked = !!baseTf.gradient_opacity), (e) => {
+      if (e.checked) baseTf.gradient_opacity = [[0, 0], [0.02, 1]];
+      else delete baseTf.gradient_opacity;
+      applyTf(false);
+    }, "change");
+    const w = $("window"), l = $("level");
+    for (const el of [w, l]) {
+      el.min = el === w ? (hi - lo) / 1000 : lo;
+      el.max = el === w ? hi - lo : hi;
+      el.step = (hi - lo) / 1000 || 0.001;
+    }
+    w.value = hi - lo;
+    l.value = (hi + lo) / 2;
+    const onWl = (moving) => {
+      const half = +w.value / 2;
+      sliceWindow = [+l.value - half, +l.value + half];
+      requestSlices();
+      if (isProjection()) {
+        windowTf();
+        requestRender(moving);
+      }
+    };
+    w.addEventListener("input", () => onWl(true));
+    l.addEventListener("input", () => onWl(true));
+    w.addEventListener("change", () => onWl(false));
+    l.addEventListener("change", () => onWl(false));
+    $("linear-slices").addEventListener("change", drawSlices);
+    $("save").addEventListener("click", () => send({ type: "save", id: nextId++, view: viewState() }));
+    $("screenshot").addEventListener("click", screenshot);
+    setupCamera();
+    setupTfEditor();
+    setupSlices();
+  }
+  function showIso() {
+    $("iso-row").style.display = state.render.mode === "isosurface" ? "" : "none";
+  }
+  function isProjection() {
+    return ["mip", "minip", "average"].includes(state.render.mode);
+  }
+  // Window/level as the projections' transfer function: a grey ramp over the window.
+  function windowTf() {
+    const [a, b] = sliceWindow;
+    const p = baseTf.space === "data" ? [a, b] : [toXData(a), toXData(b)];
+    baseTf.opacity = [[p[0], 0], [p[1], 1]];
+    baseTf.color = [[p[0], [0, 0, 0]], [p[1], [1, 1, 1]]];
+    applyTf(false);
+  }
+  function toXData(v) {
+    const [lo, hi] = dataRange();
+    return (v - lo) / (hi - lo || 1);
+  }
+  function screenshot() {
+    const k = +$("shot-size").value;
+    if (k === 1 && api.lastFinal) {
+      return download(new Blob([api.lastFinal.png], { type: "image/png" }), "voxcast.png");
+    }
+    const im = clone(state.image);
+    im.width *= k;
+    im.height *= k;
+    shotId = nextId++;
+    send({ type: "render", id: shotId, interactive: false, view: viewState(im) });
+  }
+
+  // ---------- transfer-function editor ----------
+  const COLORMAPS = {
+    grayscale: [[0, 0, 0], [1, 1, 1]],
+    viridis: [[0.267, 0.005, 0.329], [0.229, 0.322, 0.546], [0.128, 0.567, 0.551], [0.369, 0.789, 0.383], [0.993, 0.906, 0.144]],
+    "ct-bone": [[0, 0, 0], [0.55, 0.2, 0.15], [0.9, 0.55, 0.4], [1, 0.92, 0.8], [1, 1, 1]],
+    "ct-soft-tissue": [[0.3, 0.1, 0.05], [0.75, 0.35, 0.25], [0.95, 0.7, 0.55], [1, 0.95, 0.85]],
+    "cool-warm": [[0.23, 0.3, 0.75], [0.55, 0.69, 1.0], [0.87, 0.87, 0.87], [0.96, 0.6, 0.49], [0.71, 0.02, 0.15]],
+    hot: [[0, 0, 0], [0.9, 0, 0], [1, 0.8, 0], [1, 1, 1]],
+  };
+  const tfPad = 6;
+  function tfXY(canvas, x, a) {
+    return [tfPad + x * (canvas.width - 2 * tfPad), canvas.height - tfPad - a * (canvas.height - 2 * tfPad)];
+  }
+  function tfFromXY(canvas, px, py) {
+    const x = (px - tfPad) / (canvas.width - 2 * tfPad);
+    const a = (canvas.height - tfPad - py) / (canvas.height - 2 * tfPad);
+    return [Math.min(1, Math.max(0, x)), Math.min(1, Math.max(0, a))];
+  }
+  function drawTf() {
+    const c = $("tf");
+    const g = c.getContext("2d");
+    g.clearRect(0, 0, c.width, c.height);
+    // Histogram, log scale.
+    const counts = hello.histogram.counts;
+    const top = Math.log1p(Math.max(...counts));
+    g.fillStyle = "#3a4050";
+    const bw = (c.width - 2 * tfPad) / counts.length;
+    counts.forEach((n, i) => {
+      const h = (Math.log1p(n) / top) * (c.height - 2 * tfPad);
+      g.fillRect(tfPad + i * bw, c.height - tfPad - h, Math.ceil(bw), h);
+    });
+    // The curve as sent (shifted), points as edited.
+    const s = shift * tfSpan();
+    g.strokeStyle = "#e8e8f0";
+    g.lineWidth = 1.5;
+    g.beginPath();
+    baseTf.opacity.forEach(([p, a], i) => {
+      const [x, y] = tfXY(c, toX(p + s), a);
+      i ? g.lineTo(x, y) : g.moveTo(x, y);
+    });
+    g.stroke();
+    baseTf.opacity.forEach(([p, a], i) => {
+      const [x, y] = tfXY(c, toX(p + s), a);
+      g.fillStyle = i === tfDrag ? "#ffd060" : "#7ab";
+      g.fillRect(x - 4, y - 4, 8, 8);
+    });
+    // Colour bar with its points.
+    const b = $("tf-colors");
+    const gb = b.getContext("2d");
+    for (let px = 0; px < b.width; px++) {
+      const x = (px - tfPad) / (b.width - 2 * tfPad);
+      gb.fillStyle = cssColor(colorAt(fromX(x) - s));
+      gb.fillRect(px, 0, 1, b.height);
+    }
+    baseTf.color.forEach(([p]) => {
+      const x = tfXY(b, toX(p + s), 0)[0];
+      gb.strokeStyle = "#fff";
+      gb.strokeRect(x - 3, 2, 6, b.height - 4);
+    });
+  }
+  function colorAt(p) {
+    const pts = baseTf.color;
+    if (p <= pts[0][0]) return pts[0][1];
+    for (let i = 1; i < pts.length; i++) {
+      const [p0, c0] = pts[i - 1], [p1, c1] = pts[i];
+      if (p <= p1) {
+        const t = p1 > p0 ? (p - p0) / (p1 - p0) : 1;
+        return c0.map((v, k) => v + (c1[k] - v) * t);
+      }
+    }
+    return pts[pts.length - 1][1];
+  }
+  let tfDrag = null;
+  function nearestPoint(canvas, points, px, py, withY) {
+    const s = shift * tfSpan();
+    let best = null, bestD = 8;
+    points.forEach(([p, a], i) => {
+      const [x, y] = tfXY(canvas, toX(p + s), withY ? a : 0);
+      const d = withY ? Math.hypot(x - px, y - py) : Math.abs(x - px);
+      if (d < bestD) {
+        bestD = d;
+        best = i;
+      }
+    });
+    return best;
+  }
+  function sortPoints(points, i) {
+    const moved = points[i];
+    points.sort((a, b) => a[0] - b[0]);
+    return points.indexOf(moved);
+  }
+  function setupTfEditor() {
+    const c = $("tf");
+    const pos = (e) => {
+      const r = c.getBoundingClientRect();
+      return [((e.clientX - r.left) * c.width) / r.width, ((e.clientY - r.top) * c.height) / r.height];
+    };
+    const s = () => shift * tfSpan();
+    c.addEventListener("contextmenu", (e) => e.preventDefault());
+    c.addEventListener("pointerdown", (e) => {
+      const [px, py] = pos(e);
+      const pts = baseTf.opacity;
+      let i = nearestPoint(c, pts, px, py, true);
+      if (e.button === 2) {
+        if (i !== null && pts.length > 1) {
+          pts.splice(i, 1);
+          applyTf();
+        }
+        return;
+      }
+      if (i === null) {
+        const [x, a] = tfFromXY(c, px, py);
+        pts.push([fromX(x) - s(), a]);
+        i = sortPoints(pts, pts.length - 1);
+        applyTf(true, true);
+      }
+      tfDrag = i;
+      c.setPointerCapture(e.pointerId);
+      dragging = true;
+    });
+    c.addEventListener("pointermove", (e) => {
+      if (tfDrag === null) return;
+      const [px, py] = pos(e);
+      const [x, a] = tfFromXY(c, px, py);
+      baseTf.opacity[tfDrag] = [fromX(x) - s(), a];
+      tfDrag = sortPoints(baseTf.opacity, tfDrag);
+      applyTf(true, true);
+    });
+    const end = () => {
+      if (tfDrag === null) return;
+      tfDrag = null;
+      dragging = false;
+      applyTf(true, false);
+    };
+    c.addEventListener("pointerup", end);
+    c.addEventListener("pointercancel", end);
+    c.addEventListener("dblclick", (e) => {
+      const [px, py] = pos(e);
+      const i = nearestPoint(c, baseTf.opacity, px, py, true);
+      if (i !== null && baseTf.opacity.length > 1) {
+        baseTf.opacity.splice(i, 1);
+        applyTf();
+      }
+    });
+    // Colour points: drag to move, click to recolour, right click to remove, click
+    // between points to add one.
+    const b = $("tf-colors");
+    const pick = $("color-pick");
+    let cDrag = null, moved = false, editing = null;
+    b.addEventListener("contextmenu", (e) => e.preventDefault());
+    b.addEventListener("pointerdown", (e) => {
+      const [px] = [((e.clientX - b.getBoundingClientRect().left) * b.width) / b.getBoundingClientRect().width];
+      const pts = baseTf.color;
+      const i = nearestPoint(b, pts, px, 0, false);
+      if (e.button === 2) {
+        if (i !== null && pts.length > 1) {
+          pts.splice(i, 1);
+          applyTf();
+        }
+        return;
+      }
+      if (i === null) {
+        const x = tfFromXY(b, px, 0)[0];
+        const p = fromX(x) - s();
+        pts.push([p, colorAt(p)]);
+        editing = sortPoints(pts, pts.length - 1);
+        pick.value = hexColor(pts[editing][1]);
+        pick.click();
+        applyTf();
+        return;
+      }
+      cDrag = i;
+      moved = false;
+      b.setPointerCapture(e.pointerId);
+    });
+    b.addEventListener("pointermove", (e) => {
+      if (cDrag === null) return;
+      const r = b.getBoundingClientRect();
+      const x = tfFromXY(b, ((e.clientX - r.left) * b.width) / r.width, 0)[0];
+      baseTf.color[cDrag] = [fromX(x) - s(), baseTf.color[cDrag][1]];
+      cDrag = sortPoints(baseTf.color, cDrag);
+      moved = true;
+      applyTf(true, true);
+    });
+    b.addEventListener("pointerup", () => {
+      if (cDrag === null) return;
+      if (!moved) {
+        editing = cDrag;
+        pick.value = hexColor(baseTf.color[cDrag][1]);
+        pick.click();
+      }
+      cDrag = null;
+      applyTf(true, false);
+    });
+    pick.addEventListener("input", () => {
+      if (editing === null || !baseTf.color[editing]) return;
+      baseTf.color[editing][1] = fromHex(pick.value);
+      applyTf(true, true);
+    });
+    pick.addEventListener("change", () => applyTf(true, false));
+  }
+
+  // ---------- slices and probe ----------
+  const PLANES = ["axial", "coronal", "sagittal"];
+  const sliceImages = {};
+  function requestSlices() {
+    send({ type: "slices", id: nextId++, point: crosshair, window: sliceWindow });
+  }
+  async function onSlice(h, bytes) {
+    const img = await createImageBitmap(new Blob([bytes], { type: "image/png" }));
+    sliceImages[h.plane] = { h, img };
+    api.slices[h.plane] = h;
+    drawSlices();
+  }
+  // Each slice's layout on its canvas: fitted, aspect from the spacing; coronal and
+  // sagittal drawn with superior up.
+  function sliceLayout(plane) {
+    const s = sliceImages[plane];
+    if (!s) return null;
+    const c = $("slice-" + plane);
+    const sp = hello.volume.spacing;
+    const [ca, ra] = s.h.axes;
+    const w = s.h.width * sp[ca], h = s.h.height * sp[ra];
+    const k = Math.min(c.width / w, c.height / h);
+    const dw = w * k, dh = h * k;
+    return { s, c, ca, ra, x0: (c.width - dw) / 2, y0: (c.height - dh) / 2, dw, dh, flip: plane !== "axial" };
+  }
+  function drawSlices() {
+    for (const plane of PLANES) {
+      const L = sliceLayout(plane);
+      if (!L) continue;
+      const g = L.c.getContext("2d");
+      g.fillStyle = "#000";
+      g.fillRect(0, 0, L.c.width, L.c.height);
+      g.imageSmoothingEnabled = $("linear-slices").checked;
+      g.save();
+      if (L.flip) {
+        g.translate(0, L.c.height);
+        g.scale(1, -1);
+      }
+      g.drawImage(L.s.img, L.x0, L.y0, L.dw, L.dh);
+      g.restore();
+      // The crosshair.
+      const [cx, cy] = voxelToCanvas(L, crosshair[L.ca], crosshair[L.ra]);
+      g.strokeStyle = "rgba(255,200,60,0.8)";
+      g.beginPath();
+      g.moveTo(cx, L.y0);
+      g.lineTo(cx, L.y0 + L.dh);
+      g.moveTo(L.x0, cy);
+      g.lineTo(L.x0 + L.dw, cy);
+      g.stroke();
+    }
+  }
+  function voxelToCanvas(L, col, row) {
+    const x = L.x0 + ((col + 0.5) / L.s.h.width) * L.dw;
+    let y = L.y0 + ((row + 0.5) / L.s.h.height) * L.dh;
+    if (L.flip) y = L.c.height - y;
+    return [x, y];
+  }
+  function canvasToVoxel(L, e) {
+    const r = L.c.getBoundingClientRect();
+    const px = ((e.clientX - r.left) * L.c.width) / r.width;
+    let py = ((e.clientY - r.top) * L.c.height) / r.height;
+    if (L.flip) py = L.c.height - py;
+    const col = Math.floor(((px - L.x0) / L.dw) * L.s.h.width);
+    const row = Math.floor(((py - L.y0) / L.dh) * L.s.h.height);
+    if (col < 0 || row < 0 || col >= L.s.h.width || row >= L.s.h.height) return null;
+    const p = crosshair.slice();
+    p[L.ca] = col;
+    p[L.ra] = row;
+    return p;
+  }
+  let probeAt = 0;
+  function setupSlices() {
+    for (const plane of PLANES) {
+      const c = $("slice-" + plane);
+      const at = (e) => {
+        const L = sliceLayout(plane);
+        return L && canvasToVoxel(L, e);
+      };
+      c.addEventListener("pointerdown", (e) => {
+        const p = at(e);
+        if (!p) return;
+        crosshair = p;
+        requestSlices();
+        send({ type: "probe", id: nextId++, point: p });
+      });
+      c.addEventListener("pointermove", (e) => {
+        const p = at(e);
+        const now = performance.now();
+        if (!p || now - probeAt < 30) return;
+        probeAt = now;
+        send({ type: "probe", id: nextId++, point: p });
+      });
+    }
+  }
+  function onProbe(m) {
+    api.probe = m;
+    const f = (v) => v.toFixed(1);
+    $("probe").textContent =
+      `voxel (${m.index.join(", ")}) value ${+m.value.toPrecision(6)} · LPS (${m.lps.map(f).join(", ")}) mm`;
+  }
+
+  // For the browser tests and the benchmark: the state, and where things are on screen.
+  api.state = () => clone(state);
+  api.tfPoint = (i) => {
+    const c = $("tf"), r = c.getBoundingClientRect();
+    const [x, y] = tfXY(c, toX(baseTf.opacity[i][0] + shift * tfSpan()), baseTf.opacity[i][1]);
+    return { x: r.left + (x * r.width) / c.width, y: r.top + (y * r.height) / c.height };
+  };
+  api.idle = () => !dragging && !interactive && !dirty;
+  // Renders `view` at full quality without showing it; resolves with the PNG bytes.
+  api.renderFull = (view) =>
+    new Promise((resolve) => {
+      const id = nextId++;
+      hidden.set(id, resolve);
+      send({ type: "render", id, interactive: false, view });
+    });
+  api.setTf = (tf) => {
+    baseTf = explicitTf(tf);
+    shift = 0;
+    applyTf(true, false);
+  };
+
+  connect();
+  requestAnimationFrame(pump);
+})();

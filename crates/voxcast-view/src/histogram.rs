@@ -1,0 +1,45 @@
+//! The volume's value histogram, drawn (log scale) behind the transfer-function editor.
+
+use voxcast::Volume;
+
+/// Bins of the histogram.
+pub const BINS: usize = 256;
+
+/// Counts of the finite values in `BINS` equal bins over the volume's range, with the range.
+/// Large volumes are sampled with a stride (at most ~16 M voxels read): the shape is what
+/// the editor needs, not exact counts.
+pub fn histogram(volume: &Volume) -> (f64, f64, Vec<u64>) {
+    let range = volume.range();
+    let data = volume.data();
+    let n = data.len();
+    let stride = n.div_ceil(1 << 24).max(1);
+    let mut counts = vec![0u64; BINS];
+    let span = range.max - range.min;
+    let scale = if span > 0.0 { BINS as f64 / span } else { 0.0 };
+    for i in (0..n).step_by(stride) {
+        let v = data.get_f32(i) as f64;
+        if v.is_finite() {
+            let b = ((v - range.min) * scale) as usize;
+            counts[b.min(BINS - 1)] += 1;
+        }
+    }
+    (range.min, range.max, counts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use voxcast::{Grid, Volume};
+
+    #[test]
+    fn a_ramp_fills_the_bins_evenly_and_the_ends_land_in_the_end_bins() {
+        let dims = [256, 2, 2];
+        let values: Vec<f32> = (0..256 * 4).map(|i| (i % 256) as f32).collect();
+        let grid = Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap();
+        let v = Volume::from_vec(grid, values).unwrap();
+        let (lo, hi, counts) = histogram(&v);
+        assert_eq!((lo, hi), (0.0, 255.0));
+        assert_eq!(counts.iter().sum::<u64>(), 1024);
+        assert!(counts.iter().all(|&c| c == 4), "{counts:?}");
+    }
+}
