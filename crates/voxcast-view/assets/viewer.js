@@ -18,6 +18,9 @@
   let dirty = false;
   let interactive = false;
   let lastInput = 0;
+  let dirtySince = 0; // the first input not yet sent
+  let awaiting = null; // { id, at }: the interactive request whose first frame is still due
+  const inputAt = new Map();
   let sentAt = new Map();
   const viewsSent = new Map();
   let shotId = null;
@@ -130,6 +133,7 @@
     if (render) requestRender(moving);
   }
   function requestRender(moving) {
+    if (!dirty) dirtySince = performance.now();
     dirty = true;
     interactive = moving;
     if (moving) lastInput = performance.now();
@@ -140,10 +144,19 @@
     return v;
   }
   function pump() {
-    if (dirty && hello) {
+    const now = performance.now();
+    // While input moves, one request at a time: the next goes when the last one's first
+    // frame is in (or after 250 ms), so each is rendered rather than cancelled by the next;
+    // the server still cancels whatever is in flight when a newer request arrives.
+    const free = !interactive || !awaiting || now - awaiting.at > 250;
+    if (dirty && hello && free) {
       dirty = false;
       const id = nextId++;
-      sentAt.set(id, performance.now());
+      sentAt.set(id, now);
+      inputAt.set(id, dirtySince);
+      // Cancelled requests never get a frame: forget the oldest.
+      for (const m of [sentAt, inputAt]) if (m.size > 500) m.delete(m.keys().next().value);
+      awaiting = interactive ? { id, at: now } : null;
       const view = viewState();
       viewsSent.set(id, view);
       if (viewsSent.size > 500) viewsSent.delete(viewsSent.keys().next().value);
@@ -163,7 +176,10 @@
     const t = performance.now();
     const sent = sentAt.get(h.id);
     const latency = sent === undefined ? null : t - sent;
-    if (h.level === 0 && sent !== undefined) h.input_to_frame_ms = latency;
+    // From the first input that this request carried to its first frame.
+    if (h.level === 0 && inputAt.has(h.id)) h.input_to_frame_ms = t - inputAt.get(h.id);
+    inputAt.delete(h.id);
+    if (awaiting && h.id >= awaiting.id) awaiting = null;
     const blob = new Blob([bytes], { type: h.format === "png" ? "image/png" : "image/jpeg" });
     h.bytes = bytes.length;
     h.received_ms = t;

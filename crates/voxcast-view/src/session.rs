@@ -197,6 +197,7 @@ fn worker(slot: &Slot, shared: &Shared, tx: &mpsc::Sender<Message>) {
     let mut engine: Option<Engine> = None;
     let mut budget = Budget::new(shared.target_ms, shared.settle_ms);
     let mut last: Option<Scene> = None;
+    let mut last_full: Option<(Scene, serde_json::Value, Vec<u8>)> = None;
     loop {
         let job = {
             let mut inbox = slot.lock();
@@ -210,6 +211,20 @@ fn worker(slot: &Slot, shared: &Shared, tx: &mpsc::Sender<Message>) {
                 inbox = slot.wake.wait(inbox).unwrap_or_else(|p| p.into_inner());
             }
         };
+        // The full frame of this very scene was sent last: send it again under the new id
+        // (input stopped on a view already refined), without rendering.
+        if let Some((scene, header, bytes)) = &last_full {
+            if *scene == job.scene {
+                let mut header = header.clone();
+                header["id"] = json!(job.id);
+                header["repeated"] = json!(true);
+                let m = Message::Binary(protocol::binary(&header, bytes).into());
+                if tx.blocking_send(m).is_err() {
+                    return;
+                }
+                continue;
+            }
+        }
         let repeat = last.as_ref() == Some(&job.scene);
         let passes = budget.passes(job.interactive, repeat);
         let levels = passes.len();
@@ -280,6 +295,9 @@ fn worker(slot: &Slot, shared: &Shared, tx: &mpsc::Sender<Message>) {
                 .is_err()
             {
                 return;
+            }
+            if pass.full {
+                last_full = Some((job.scene.clone(), header, bytes));
             }
         }
         last = Some(job.scene);

@@ -438,3 +438,71 @@ async fn moving_input_gets_a_coarse_frame_then_the_full_one() {
     assert_eq!(&png[1..4], b"PNG");
     v.stop().await;
 }
+
+/// The GPU backend serves the same protocol: a camera change and a transfer-function edit
+/// go through its own `set_view` and `set_transfer_function`, and its full frames agree with
+/// the CPU's (to rounding). (A changed render setting rebuilds the GPU renderer through
+/// `GpuRenderer::new`; not exercised here: each pipeline takes seconds on llvmpipe.) Skips without an adapter unless
+/// `VOXCAST_GPU_TESTS=require`.
+#[tokio::test]
+async fn the_gpu_backend_serves_frames_like_the_cpu() {
+    let probe = voxcast_gpu::GpuContext::new(&voxcast_gpu::GpuOptions::default());
+    if let Err(e) = probe {
+        if std::env::var("VOXCAST_GPU_TESTS").as_deref() == Ok("require") {
+            panic!("VOXCAST_GPU_TESTS=require but {e}");
+        }
+        eprintln!("skipping GPU test: {e}");
+        return;
+    }
+    let scene = scene();
+    let volume = Arc::new(scene.load_volume(&|_| unreachable!()).unwrap());
+    let mut config = ViewerConfig::new(scene.clone(), volume.clone());
+    config.backend = voxcast_view::BackendChoice::Gpu;
+    let v = Viewer::start(config).await.unwrap();
+    let mut s = page_socket(&v).await;
+    let mut state = view(&scene);
+    let edits: [fn(&mut Value); 2] = [
+        |s| s["camera"]["azimuth"] = json!(30.0),
+        |s| s["transfer_function"]["opacity"][2] = json!([0.5, 0.3]),
+    ];
+    for (i, edit) in edits.iter().enumerate() {
+        edit(&mut state);
+        let id = i as u64 + 1;
+        send(&mut s, json!({"type": "render", "id": id, "view": state})).await;
+        let (h, png, _) = final_frame(&mut s, id).await;
+        assert!(h["backend"].as_str().unwrap().starts_with("gpu"), "{h}");
+        let gpu = decode(&png);
+        let saved: Scene = {
+            let mut sc = scene.clone();
+            sc.transfer_function =
+                serde_json::from_value(state["transfer_function"].clone()).unwrap();
+            sc.camera = serde_json::from_value(state["camera"].clone()).unwrap();
+            sc.render = serde_json::from_value(state["render"].clone()).unwrap();
+            sc
+        };
+        let cpu = Renderer::new(&saved, volume.clone(), 2)
+            .unwrap()
+            .render(None);
+        let bg = saved.image.background.map(|c| c as f32);
+        let cpu = cpu.image.to_rgb8_over(bg);
+        let worst = gpu
+            .iter()
+            .zip(&cpu)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap();
+        assert!(worst <= 8, "edit {i}: GPU and CPU differ by {worst} levels");
+    }
+    v.stop().await;
+}
+
+/// The 8-bit samples of a PNG.
+fn decode(png: &[u8]) -> Vec<u8> {
+    let mut r = png::Decoder::new(std::io::Cursor::new(png))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; r.output_buffer_size()];
+    let info = r.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    buf
+}
