@@ -65,7 +65,7 @@ def pct(xs, p):
     return xs[min(len(xs) - 1, int(round(p / 100 * (len(xs) - 1))))]
 
 
-def run(scene: str, size: int, threads: int, browser) -> None:
+def run(scene: str, size: int, threads: int, browser, screenshot: str | None = None) -> None:
     proc = subprocess.Popen(
         [str(BIN), "view", scene, "--size", str(size), "--threads", str(threads)],
         stdout=subprocess.PIPE,
@@ -74,11 +74,20 @@ def run(scene: str, size: int, threads: int, browser) -> None:
     )
     try:
         url = proc.stdout.readline().strip()
-        page = browser.new_page(viewport={"width": size + 420, "height": size + 400})
+        page = browser.new_page(viewport={"width": max(size + 560, 1060), "height": max(size + 420, 940)})
         page.goto(url)
         idle = """() => { const v = window.voxcast; return v.lastFinal && v.idle()
             && JSON.stringify(v.lastFinal.view) === JSON.stringify(v.state()); }"""
         page.wait_for_function(idle, timeout=120_000)
+        if screenshot:
+            page.wait_for_function("() => Object.keys(window.voxcast.slices).length === 3")
+            box = page.locator("#slice-axial").bounding_box()
+            page.mouse.move(box["x"] + box["width"] * 0.45, box["y"] + box["height"] * 0.55)
+            page.wait_for_function("() => window.voxcast.probe !== null")
+            page.wait_for_timeout(300)
+            page.screenshot(path=screenshot)
+            print(f"wrote {screenshot}")
+            return
         full_ms = [page.evaluate("window.voxcast.lastFinal.header.render_ms")]
         background = page.evaluate("window.voxcast.state().image.background")
         box = page.locator("#view").bounding_box()
@@ -128,7 +137,7 @@ def run(scene: str, size: int, threads: int, browser) -> None:
                 window.voxcast.record = true; window.voxcast.recorded = [];
                 const t = performance.now(); window.voxcast.setTf(tf); return t; }"""
         )
-        page.wait_for_function("window.voxcast.recorded.length > 0", timeout=60_000)
+        page.wait_for_function("() => window.voxcast.recorded.length > 0", timeout=60_000)
         tf_first = page.evaluate("window.voxcast.recorded[0].header.received_ms") - t0
         bytes_per = statistics.mean(len(r["b"]) for r in moving) if moving else float("nan")
         passes = sorted({(r["h"]["step_factor"], r["h"]["scale"]) for r in moving})
@@ -156,11 +165,14 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--chromium", default=os.environ.get("CHROMIUM", "/usr/bin/chromium"))
+    ap.add_argument("--screenshot", metavar="PNG", help="save a screenshot of the first scene's page instead")
     a = ap.parse_args()
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=a.chromium, args=["--no-sandbox"])
         for s in a.scenes:
-            run(s, a.size, a.threads, browser)
+            run(s, a.size, a.threads, browser, a.screenshot)
+            if a.screenshot:
+                break
         browser.close()
 
 

@@ -177,13 +177,13 @@ def test_slices_and_probe_read_a_known_voxel(browser, tmp_path):
     s = Server(str(tmp_path / "ramp.json"))
     try:
         page = open_page(browser, s.url)
-        page.wait_for_function("Object.keys(window.voxcast.slices).length === 3")
+        page.wait_for_function("() => Object.keys(window.voxcast.slices).length === 3")
         assert page.evaluate("window.voxcast.slices.axial.axis") == 2
         # The axial slice (i across, j down) fills 200 × 150 of its 200² canvas (1 mm
         # voxels), 25 px from the top; its crosshair starts at k = 10.
         box = page.locator("#slice-axial").bounding_box()
         page.mouse.click(box["x"] + 102.5, box["y"] + 25 + 77.5)
-        page.wait_for_function("window.voxcast.probe && window.voxcast.probe.index[0] === 20")
+        page.wait_for_function("() => window.voxcast.probe && window.voxcast.probe.index[0] === 20")
         probe = page.evaluate("window.voxcast.probe")
         assert probe["index"] == [20, 15, 10]
         assert probe["value"] == 20 + 40 * 15 + 1200 * 10
