@@ -219,3 +219,16 @@ fn a_meta_element_past_the_group_length_moves_the_walk_as_it_moves_dicom_rs() {
         "{name}: {e}"
     );
 }
+
+#[test]
+fn a_delimiter_with_a_length_is_refused_before_dicom_rs_reads_it_as_a_value() {
+    // found by the dicom fuzz target (4 GB from 351 bytes): a sequence delimiter inside an
+    // item, whose length word dicom-rs takes for a value's length
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
+    let name = "dicom-delimiter-length-4gb.dcm";
+    let e = refused(name, &std::fs::read(dir.join(name)).unwrap());
+    assert!(
+        e.contains("(FFFE,E0DD)") && e.contains("length of 4093640704"),
+        "{name}: {e}"
+    );
+}

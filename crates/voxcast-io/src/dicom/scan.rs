@@ -345,6 +345,18 @@ fn walk(
         let tag = (r16(p, be), r16(p + 2, be));
         if tag.0 == 0xFFFE {
             let len = r32(p + 4, be);
+            // delimiters have no value (PS3.5 7.5); dicom-rs reads one inside an item (where
+            // it takes a sequence delimiter for a plain element) and allocates its length
+            // first: a fuzzed 351-byte file had it allocate 4 GB
+            if tag.1 != 0xE000 && len != 0 {
+                return Err(Error::file(
+                    path,
+                    format!(
+                        "DICOM: ({:04X},{:04X}) at byte {p} with a length of {len} (a delimiter has none: corrupt or hostile file)",
+                        tag.0, tag.1
+                    ),
+                ));
+            }
             p += 8;
             match tag.1 {
                 0xE000 if in_fragments => {
