@@ -449,3 +449,52 @@ fn backend_auto_says_what_it_picked_and_a_bad_backend_is_named() {
     assert!(!o.status.success());
     assert!(stderr.contains("--backend quantum"), "{stderr}");
 }
+
+/// `voxcast view` prints a loopback URL with a 128-bit token, serves the page with it and
+/// refuses it without; a non-loopback `--bind` warns, the unspecified address is refused.
+#[test]
+fn view_prints_a_tokened_loopback_url_and_serves_only_with_it() {
+    use std::io::{BufRead, Read, Write};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_voxcast"))
+        .args(["view", "--demo", "--size", "64", "--threads", "1"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let url = line.trim().to_string();
+    let rest = url
+        .strip_prefix("http://127.0.0.1:")
+        .expect("a loopback URL");
+    let (port, query) = rest.split_once("/?token=").expect("a token in the URL");
+    assert_eq!(query.len(), 32);
+    let get = |target: &str| {
+        let mut s =
+            std::net::TcpStream::connect(("127.0.0.1", port.parse::<u16>().unwrap())).unwrap();
+        write!(
+            s,
+            "GET {target} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n"
+        )
+        .unwrap();
+        let mut out = String::new();
+        s.read_to_string(&mut out).unwrap();
+        out
+    };
+    let page = get(&format!("/?token={query}"));
+    let refused = get("/?token=0123456789abcdef0123456789abcdef");
+    child.kill().unwrap();
+    let _ = child.wait();
+    assert!(
+        page.starts_with("HTTP/1.1 200"),
+        "{}",
+        &page[..40.min(page.len())]
+    );
+    assert!(page.contains("voxcast view"));
+    assert!(refused.starts_with("HTTP/1.1 403"));
+    let o = voxcast(&["view", "--demo", "--bind", "0.0.0.0"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--bind 0.0.0.0"));
+}

@@ -226,7 +226,19 @@ fn worker(slot: &Slot, shared: &Shared, tx: &mpsc::Sender<Message>) {
             }
         }
         let repeat = last.as_ref() == Some(&job.scene);
-        let passes = budget.passes(job.interactive, repeat);
+        let mut passes = budget.passes(job.interactive, repeat);
+        if matches!(engine, Some(Engine::Gpu(_))) {
+            // A changed step rebuilds the GPU renderer (a volume upload): its coarse passes
+            // lower only the resolution, which its `set_view` takes without rebuilding.
+            for p in passes.iter_mut().filter(|p| !p.full) {
+                *p = Pass {
+                    step_factor: 1.0,
+                    scale: 2,
+                    jitter: false,
+                    ..*p
+                };
+            }
+        }
         let levels = passes.len();
         for (level, pass) in passes.iter().enumerate() {
             if pass.wait_ms > 0 {
