@@ -41,6 +41,9 @@ fn histogram(volume: &Volume, bins: usize) -> Vec<u64> {
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
+    if let Some(p) = args.path.as_deref().filter(|p| voxcast_zarr::is_store(p)) {
+        return crate::store::info(p, args.json);
+    }
     let is_scene = args
         .path
         .as_deref()

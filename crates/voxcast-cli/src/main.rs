@@ -3,10 +3,12 @@
 mod backend;
 mod bench;
 mod convert;
+mod generate;
 mod info;
 mod overrides;
 mod progress;
 mod render;
+mod store;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -34,8 +36,11 @@ enum Command {
     Bench(bench::Args),
     /// Describe a volume file or a scene's volume: dims, spacing, type, orientation, values.
     Info(info::Args),
-    /// Convert a volume file to NRRD, NIfTI or NumPy (chosen by the output's extension).
+    /// Convert a volume file to NRRD, NIfTI, NumPy or an OME-Zarr pyramid (chosen by the
+    /// output's extension), or export a level of a Zarr store.
     Convert(convert::Args),
+    /// Write a test volume of any size as an OME-Zarr store.
+    Generate(generate::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +50,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => bench::run(a),
         Command::Info(a) => info::run(a),
         Command::Convert(a) => convert::run(a),
+        Command::Generate(a) => generate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -78,6 +84,12 @@ pub(crate) fn load_volume(scene: &Scene) -> Result<Arc<Volume>> {
 
 /// Reads a volume file (every format of `voxcast-io`), printing its warnings.
 fn read_volume_file(path: &Path) -> voxcast::Result<Volume> {
+    if voxcast_zarr::is_store(path) {
+        // A store renders from its full-resolution level, held in memory.
+        let budget =
+            store::memory_budget(None).map_err(|e| voxcast::Error::file(path, e.to_string()))?;
+        return store::read_level(path, 0, budget);
+    }
     let file = voxcast_io::read(path, &voxcast_io::ReadOptions::default())?;
     for w in &file.warnings {
         eprintln!("voxcast: warning: {}: {w}", path.display());

@@ -225,11 +225,11 @@ impl Level {
             return Err(err(
                 &self.store,
                 format!(
-                    "level '{}' is {} voxels ({:.1} GiB), more than the {:.1} GiB it may take in memory; pick a coarser level",
+                    "level '{}' is {} voxels ({:.1} MiB), more than the {:.1} MiB it may take in memory; pick a coarser level",
                     self.path,
                     self.voxel_count(),
-                    self.bytes() as f64 / (1u64 << 30) as f64,
-                    budget as f64 / (1u64 << 30) as f64
+                    self.bytes() as f64 / (1u64 << 20) as f64,
+                    budget as f64 / (1u64 << 20) as f64
                 ),
             ));
         }
