@@ -75,6 +75,19 @@ pub struct Opened {
 pub fn open(path: Option<&Path>, demo: bool, overrides: &Overrides) -> Result<Opened> {
     let kind = kind(path, demo)?;
     let (mut scene, volume, load) = match (kind, path) {
+        (Kind::Volume, Some(path)) if voxcast_zarr::is_store(path) => {
+            // A store renders from its full-resolution level, held in memory; OME-Zarr says
+            // no modality, and its axes carry no patient orientation.
+            let t = Instant::now();
+            let volume = crate::load_store_level(path)?;
+            let load = t.elapsed();
+            let source = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+            let automatic = Scene::automatic(&source, &volume, &VolumeFacts::default(), None);
+            for note in &automatic.notes {
+                eprintln!("voxcast: {note}");
+            }
+            (automatic.scene, Arc::new(volume), load)
+        }
         (Kind::Volume, Some(path)) => {
             let t = Instant::now();
             let opts = voxcast_io::ReadOptions::default();

@@ -3,6 +3,7 @@
 mod backend;
 mod bench;
 mod convert;
+mod generate;
 mod info;
 mod input;
 mod overrides;
@@ -10,6 +11,7 @@ mod progress;
 mod render;
 mod slice;
 mod view;
+mod store;
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -35,10 +37,13 @@ enum Command {
     Bench(bench::Args),
     /// Describe a volume file or a scene's volume: dims, spacing, type, orientation, values.
     Info(info::Args),
-    /// Convert a volume file to NRRD, NIfTI or NumPy (chosen by the output's extension).
+    /// Convert a volume file to NRRD, NIfTI, NumPy or an OME-Zarr pyramid (chosen by the
+    /// output's extension), or export a level of a Zarr store.
     Convert(convert::Args),
     /// Look at a volume live in the browser: a local server for an interactive page.
     View(view::Args),
+    /// Write a test volume of any size as an OME-Zarr store.
+    Generate(generate::Args),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +61,7 @@ fn main() -> ExitCode {
         Command::Info(a) => info::run(a),
         Command::Convert(a) => convert::run(a),
         Command::View(a) => view::run(a),
+        Command::Generate(a) => generate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -72,8 +78,18 @@ pub(crate) fn load_volume(scene: &Scene) -> Result<Arc<Volume>> {
     Ok(Arc::new(volume))
 }
 
+/// Reads a store's full-resolution level into memory (within the default memory budget).
+pub(crate) fn load_store_level(path: &Path) -> voxcast::Result<Volume> {
+    let budget =
+        store::memory_budget(None).map_err(|e| voxcast::Error::file(path, e.to_string()))?;
+    store::read_level(path, 0, budget)
+}
+
 /// Reads a volume file (every format of `voxcast-io`), printing its warnings.
 fn read_volume_file(path: &Path) -> voxcast::Result<Volume> {
+    if voxcast_zarr::is_store(path) {
+        return load_store_level(path);
+    }
     let file = voxcast_io::read(path, &voxcast_io::ReadOptions::default())?;
     for w in &file.warnings {
         eprintln!("voxcast: warning: {}: {w}", path.display());
