@@ -10,8 +10,8 @@ mod overrides;
 mod progress;
 mod render;
 mod slice;
-mod view;
 mod store;
+mod view;
 
 use std::path::Path;
 use std::process::ExitCode;

@@ -1,5 +1,7 @@
 //! The command line as a user meets it: the demo, scenes, the bench line, bad input.
 
+mod common;
+use common::read_png;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -18,15 +20,6 @@ fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("voxcast-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
-}
-
-fn read_png(path: &Path) -> (u32, u32, usize, Vec<u8>) {
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    buf.truncate(info.buffer_size());
-    (info.width, info.height, info.color_type.samples(), buf)
 }
 
 #[test]

@@ -1,6 +1,8 @@
 //! A person's first commands: a volume file or folder given straight to `render`, `bench` and
 //! `info`, without a scene; what a file that is neither gets told.
 
+mod common;
+use common::read_png;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -22,15 +24,6 @@ fn folder(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-fn read_png(path: &Path) -> (u32, u32, usize, Vec<u8>) {
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    buf.truncate(info.buffer_size());
-    (info.width, info.height, info.color_type.samples(), buf)
 }
 
 /// An attached NRRD in LPS millimetres: int16 CT-like values (air −1000 outside a cylinder

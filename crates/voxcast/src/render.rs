@@ -278,15 +278,21 @@ impl Renderer {
         Ok(())
     }
 
-    /// Rebuilds what depends on the classification (tables, occupancy, PARC boxes, the
-    /// pyramid's classes) under the current scene; the per-volume structures stay.
-    fn reclassify(&mut self) {
+    /// Rebuilds the classification tables (LUTs, pre-integration, gradient opacity) for the
+    /// current scene and transfer function.
+    fn rebuild_tables(&mut self) {
         let (lut, display_lut, preintegrated, gradient_opacity) =
             tables(&self.scene, &self.volume, &self.tf);
         self.lut = lut;
         self.display_lut = display_lut;
         self.preintegrated = preintegrated;
         self.gradient_opacity = gradient_opacity;
+    }
+
+    /// Rebuilds what depends on the classification (tables, occupancy, PARC boxes, the
+    /// pyramid's classes) under the current scene; the per-volume structures stay.
+    fn reclassify(&mut self) {
+        self.rebuild_tables();
         if let Some((cells, _)) = self.skipping.take() {
             let occupancy = self.occupancy_for(&cells);
             self.skipping = Some((cells, occupancy));
@@ -331,12 +337,7 @@ impl Renderer {
             });
         }
         if structural {
-            let (lut, display_lut, preintegrated, gradient_opacity) =
-                tables(&self.scene, &self.volume, &self.tf);
-            self.lut = lut;
-            self.display_lut = display_lut;
-            self.preintegrated = preintegrated;
-            self.gradient_opacity = gradient_opacity;
+            self.rebuild_tables();
             self.skipping = self.build_skipping();
             self.parc = match (&self.skipping, self.scene.render.acceleration.parc) {
                 (Some((_, o)), true) => Some(self.pool.install(|| ParcBoxes::build(o))),
