@@ -162,6 +162,20 @@ def test_a_preset_applies(browser, demo):
     page.close()
 
 
+def test_a_screenshot_saves_the_frame_or_a_larger_render(browser, demo, tmp_path):
+    page = open_page(browser, demo.url)
+    with page.expect_download() as d:
+        page.click("#screenshot")
+    d.value.save_as(tmp_path / "shot.png")
+    assert (tmp_path / "shot.png").read_bytes() == final_png(page), "the final frame itself"
+    page.select_option("#shot-size", "2")
+    with page.expect_download(timeout=60_000) as d:
+        page.click("#screenshot")
+    d.value.save_as(tmp_path / "shot2.png")
+    assert pixels((tmp_path / "shot2.png").read_bytes()).shape[:2] == (512, 512)
+    page.close()
+
+
 def test_slices_and_probe_read_a_known_voxel(browser, tmp_path):
     # v = i + 40 j + 1200 k on 40 × 30 × 20 voxels.
     i, j, k = np.meshgrid(np.arange(40), np.arange(30), np.arange(20), indexing="ij")
