@@ -1,29 +1,16 @@
 //! The volume's value histogram, drawn (log scale) behind the transfer-function editor.
 
+use voxcast::histogram::Histogram;
 use voxcast::Volume;
 
 /// Bins of the histogram.
 pub const BINS: usize = 256;
 
-/// Counts of the finite values in `BINS` equal bins over the volume's range, with the range.
-/// Large volumes are sampled with a stride (at most ~16 M voxels read): the shape is what
-/// the editor needs, not exact counts.
+/// Counts of the finite values in `BINS` equal bins over the volume's range, with the range
+/// (the engine's [`Histogram`], one pass over the voxels).
 pub fn histogram(volume: &Volume) -> (f64, f64, Vec<u64>) {
-    let range = volume.range();
-    let data = volume.data();
-    let n = data.len();
-    let stride = n.div_ceil(1 << 24).max(1);
-    let mut counts = vec![0u64; BINS];
-    let span = range.max - range.min;
-    let scale = if span > 0.0 { BINS as f64 / span } else { 0.0 };
-    for i in (0..n).step_by(stride) {
-        let v = data.get_f32(i) as f64;
-        if v.is_finite() {
-            let b = ((v - range.min) * scale) as usize;
-            counts[b.min(BINS - 1)] += 1;
-        }
-    }
-    (range.min, range.max, counts)
+    let h = Histogram::with_bins(volume, BINS);
+    (h.range.min, h.range.max, h.counts)
 }
 
 #[cfg(test)]
