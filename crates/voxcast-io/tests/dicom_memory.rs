@@ -86,7 +86,8 @@ fn measured(tag: &str, bytes: &[u8]) -> (Result<VolumeFile, String>, usize, Dura
 }
 
 /// Asserts the cost of reading `bytes` is in proportion to its size: at most 1 MiB plus 64
-/// bytes per byte of the file, and a second.
+/// bytes per byte of the file (the exact check), and 3 s of wall time (each takes
+/// milliseconds; the margin is for a loaded 2-core machine: the old reader took 5–8 s).
 fn in_proportion(tag: &str, bytes: &[u8]) -> Result<VolumeFile, String> {
     let (r, peak, took) = measured(tag, bytes);
     let bound = (1 << 20) + 64 * bytes.len();
@@ -97,7 +98,7 @@ fn in_proportion(tag: &str, bytes: &[u8]) -> Result<VolumeFile, String> {
         bytes.len(),
         r.as_ref().map(|f| f.volume.grid().dims)
     );
-    assert!(took < Duration::from_secs(1), "{tag}: {took:?}");
+    assert!(took < Duration::from_secs(3), "{tag}: {took:?}");
     r
 }
 

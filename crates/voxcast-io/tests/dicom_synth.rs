@@ -196,7 +196,8 @@ fn jpeg_ls_frames(ts: &str, vals: &[u16], w: usize, h: usize, quality: u8) -> Ve
     use dicom_encoding::transfer_syntax::{Codec, TransferSyntaxIndex};
     let n = vals.len() / (w * h);
     let native: Vec<u8> = vals.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let d = tmpdir(&format!("dcm-jls-src-{quality}"));
+    // one folder per call: two tests encode at quality 100 at the same time
+    let d = tmpdir(&format!("dcm-jls-src-{quality}-{w}x{h}"));
     let p = d.join("native.dcm");
     std::fs::write(
         &p,
