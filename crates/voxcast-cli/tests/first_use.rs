@@ -250,3 +250,27 @@ fn voxcast_png_stem(name: &str) -> String {
     }
     name.to_string()
 }
+
+#[test]
+fn view_takes_a_volume_file_with_the_same_automatic_scene() {
+    use std::io::BufRead;
+    let dir = folder("view");
+    write_ct_nrrd(&dir.join("ct.nrrd"), [16, 16, 8]);
+    let log = std::fs::File::create(dir.join("stderr.txt")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_voxcast"))
+        .args(["view", "ct.nrrd", "--size", "32", "--threads", "1"])
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(log)
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    child.kill().unwrap();
+    let _ = child.wait();
+    let err = std::fs::read_to_string(dir.join("stderr.txt")).unwrap();
+    assert!(line.starts_with("http://127.0.0.1:"), "{line:?}; {err}");
+    assert!(err.contains("preset ct-bone"), "{err}");
+}
