@@ -692,4 +692,6 @@ mod tiles;
 use rays::PixelRays;
 
 #[cfg(test)]
+mod interactive_tests;
+#[cfg(test)]
 mod tests;
