@@ -1,99 +1,21 @@
-//! The backend a command renders on (`render.backend`, `--backend`): the CPU renderer or
-//! the GPU one, behind one small interface.
+//! The backend a command renders on (`render.backend`, `--backend`): the engine's
+//! [`AnyRenderer`], with its notes printed.
 
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use voxcast::scene::Backend;
-use voxcast::{Frame, Renderer, Scene, Volume};
-use voxcast_gpu::{AdapterChoice, GpuContext, GpuOptions, GpuRenderer};
+use voxcast::{Scene, Volume};
+pub use voxcast_gpu::AnyRenderer;
 
-/// A renderer on either backend.
-pub enum AnyRenderer {
-    /// The CPU ray caster.
-    Cpu(Renderer),
-    /// The GPU ray caster.
-    Gpu(Box<GpuRenderer>),
-}
-
-impl AnyRenderer {
-    /// Opens the scene's backend; `auto` falls back to the CPU with a warning.
-    pub fn open(scene: &Scene, volume: Arc<Volume>, threads: usize) -> Result<AnyRenderer> {
-        let gpu = |choice| -> Result<AnyRenderer> {
-            let ctx = GpuContext::new(&GpuOptions {
-                adapter: choice,
-                ..Default::default()
-            })?;
-            let name = ctx.adapter_name();
-            let r = GpuRenderer::new(Arc::new(ctx), scene, volume.clone())
-                .with_context(|| format!("on the GPU {name}"))?;
-            eprintln!("voxcast: rendering on the GPU: {name}");
-            let skipped = r.unsupported_techniques();
-            if !skipped.is_empty() {
-                eprintln!(
-                    "voxcast: note: the GPU path has no {}; it renders without (parc is lossless, the others then give the exact image)",
-                    skipped.join(", ")
-                );
-            }
-            Ok(AnyRenderer::Gpu(Box::new(r)))
-        };
-        match scene.render.backend {
-            Backend::Cpu => Ok(AnyRenderer::Cpu(Renderer::new(scene, volume, threads)?)),
-            Backend::Gpu => gpu(AdapterChoice::Any).context("render.backend gpu"),
-            Backend::Auto => match gpu(AdapterChoice::Hardware) {
-                Ok(r) => Ok(r),
-                Err(e) => {
-                    eprintln!("voxcast: warning: {e:#}; rendering on the CPU");
-                    Ok(AnyRenderer::Cpu(Renderer::new(scene, volume, threads)?))
-                }
-            },
-        }
-    }
-
-    /// Renders one frame (`progress` is called on the CPU path only).
-    pub fn render(&mut self, progress: Option<voxcast::render::Progress>) -> Result<Frame> {
-        match self {
-            AnyRenderer::Cpu(r) => Ok(r.render(progress)),
-            AnyRenderer::Gpu(r) => Ok(r.render()?),
-        }
-    }
-
-    /// The engine renderer (scene-side state; on the GPU path, the one it was resolved by).
-    pub fn engine(&self) -> &Renderer {
-        match self {
-            AnyRenderer::Cpu(r) => r,
-            AnyRenderer::Gpu(r) => r.cpu(),
-        }
-    }
-
-    /// The CPU renderer, on the CPU path only.
-    pub fn cpu(&self) -> Option<&Renderer> {
-        match self {
-            AnyRenderer::Cpu(r) => Some(r),
-            AnyRenderer::Gpu(_) => None,
-        }
-    }
-
-    /// Bytes held beyond the volume in host memory (the engine's structures).
-    pub fn extra_bytes(&self) -> usize {
-        self.engine().extra_bytes()
-    }
-
-    /// Named byte counts beyond the volume: the engine's structures, and on the GPU path
-    /// `gpu_device` (volume textures and tables on the device).
-    pub fn memory(&self) -> Vec<(&'static str, usize)> {
-        let mut m = self.engine().memory();
-        if let AnyRenderer::Gpu(r) = self {
-            m.push(("gpu_device", r.device_bytes()));
-        }
-        m
-    }
-
-    /// "cpu" or the adapter's name.
-    pub fn describe(&self) -> String {
-        match self {
-            AnyRenderer::Cpu(_) => "cpu".into(),
-            AnyRenderer::Gpu(r) => format!("gpu:{}", r.context().adapter_name()),
-        }
+/// Opens the scene's backend, printing what the choice has to say (adapter, fallback).
+pub fn open(scene: &Scene, volume: Arc<Volume>, threads: usize) -> Result<AnyRenderer> {
+    let opened = AnyRenderer::open(scene, volume, threads, &mut |note| {
+        eprintln!("voxcast: {note}")
+    });
+    if scene.render.backend == Backend::Gpu {
+        opened.context("render.backend gpu")
+    } else {
+        Ok(opened?)
     }
 }

@@ -9,7 +9,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde::Serialize;
 
-use crate::backend::AnyRenderer;
+use crate::backend;
 use crate::overrides::Overrides;
 
 /// Arguments of `voxcast bench`.
@@ -84,7 +84,7 @@ pub fn run(args: Args) -> Result<()> {
     let opened = crate::input::open(args.scene.as_deref(), args.demo, &args.overrides)?;
     let (scene, volume) = (opened.scene, opened.volume);
     let load_ms = opened.load.as_secs_f64() * 1e3;
-    let mut renderer = AnyRenderer::open(&scene, volume, args.threads)?;
+    let mut renderer = backend::open(&scene, volume, args.threads)?;
     let prepare_ms = t0.elapsed().as_secs_f64() * 1e3 - load_ms;
     let first = renderer.render(None)?;
     let first_image_ms = t0.elapsed().as_secs_f64() * 1e3;

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 
-use crate::backend::AnyRenderer;
+use crate::backend;
 use crate::overrides::Overrides;
 use crate::progress::TileProgress;
 
@@ -42,7 +42,7 @@ pub fn run(args: Args) -> Result<()> {
     if opened.kind == crate::input::Kind::Volume && crate::slice::is_single_slice(&volume) {
         return crate::slice::write(&volume, &output);
     }
-    let mut renderer = AnyRenderer::open(&scene, volume, args.threads)?;
+    let mut renderer = backend::open(&scene, volume, args.threads)?;
     let bar = TileProgress::new("rendering");
     let frame = renderer.render(Some(&|done, total| bar.update(done, total)))?;
     bar.finish();

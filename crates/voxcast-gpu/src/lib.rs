@@ -6,6 +6,7 @@
 //! uploads it and integrates on the device. Volumes beyond the adapter's 3D texture limit are
 //! split into bricks rendered in visibility order, compositing through per-pixel state.
 
+mod backend;
 mod bricks;
 mod context;
 mod error;
@@ -13,6 +14,7 @@ mod params;
 mod renderer;
 mod shader;
 
+pub use backend::AnyRenderer;
 pub use bricks::{plan_bricks, BrickPlan};
 pub use context::{AdapterChoice, GpuContext, GpuOptions};
 pub use error::{GpuError, Result};

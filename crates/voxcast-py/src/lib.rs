@@ -5,6 +5,8 @@
 //! released, and writes PNGs with the same encoder settings as the CLI. The Python-facing API
 //! (`Volume`, `TransferFunction`, `Camera`, `Scene`, …) lives in `python/voxcast/`.
 
+mod renderer;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -16,11 +18,11 @@ use pyo3::types::PyBytes;
 use voxcast::scene::{ImageSpec, RenderSpec, TransferFunctionSpec, VolumeSpec};
 use voxcast::transfer::PRESETS;
 use voxcast::volume::{IntoVoxelData, Voxel};
-use voxcast::{Error, Grid, Image, Renderer, Scene, Volume, Voxels};
+use voxcast::{Error, Grid, Scene, Volume, Voxels};
 
 /// Maps an engine error onto the Python exception the package documents: bad values and
 /// scenes → `ValueError`, files → `OSError` (with errno, so `FileNotFoundError` & co. appear).
-fn to_py(e: Error) -> PyErr {
+pub(crate) fn to_py(e: Error) -> PyErr {
     match e {
         Error::Invalid { .. } | Error::Scene { .. } | Error::Unsupported(_) => {
             PyValueError::new_err(e.to_string())
@@ -111,8 +113,8 @@ fn view_array(array: &Bound<'_, PyAny>) -> PyResult<(voxcast::VoxelData, usize, 
 
 /// An engine volume: voxels (a numpy array's buffer, or engine-owned) and their grid.
 #[pyclass(frozen, module = "voxcast._voxcast")]
-struct NativeVolume {
-    volume: Arc<Volume>,
+pub(crate) struct NativeVolume {
+    pub(crate) volume: Arc<Volume>,
     data_ptr: usize,
     is_view: bool,
 }
@@ -148,17 +150,41 @@ impl NativeVolume {
         })
     }
 
-    /// The same voxels with another spacing and origin (x, y, z); shares the storage.
-    fn with_geometry(&self, spacing: [f64; 3], origin: [f64; 3]) -> PyResult<NativeVolume> {
+    /// The same voxels with another spacing and origin (x, y, z) and, when given, direction
+    /// (`direction[a]`: the LPS unit vector of grid axis a); shares the storage.
+    #[pyo3(signature = (spacing, origin, direction=None))]
+    fn with_geometry(
+        &self,
+        spacing: [f64; 3],
+        origin: [f64; 3],
+        direction: Option<[[f64; 3]; 3]>,
+    ) -> PyResult<NativeVolume> {
         let mut grid = *self.volume.grid();
         grid.spacing = spacing;
         grid.origin = origin;
+        if let Some(d) = direction {
+            for (a, axis) in d.iter().enumerate() {
+                let n = axis.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if !(n.is_finite() && (n - 1.0).abs() < 1e-6) {
+                    return Err(PyValueError::new_err(format!(
+                        "direction: axis {a} {axis:?} is not a finite unit vector (length {n})"
+                    )));
+                }
+            }
+            grid.direction = d;
+        }
         let volume = (*self.volume).clone().with_geometry(grid).map_err(to_py)?;
         Ok(NativeVolume {
             volume: Arc::new(volume),
             data_ptr: self.data_ptr,
             is_view: self.is_view,
         })
+    }
+
+    /// `direction[a]`: the world (LPS) unit vector of grid axis a (i, j, k).
+    #[getter]
+    fn direction(&self) -> [[f64; 3]; 3] {
+        self.volume.grid().direction
     }
 
     /// Grid points per axis (x, y, z).
@@ -230,7 +256,7 @@ impl NativeVolume {
 }
 
 /// Parses a scene from JSON text (errors name the key path) and validates it.
-fn parse_scene(text: &str) -> PyResult<Scene> {
+pub(crate) fn parse_scene(text: &str) -> PyResult<Scene> {
     let de = &mut serde_json::Deserializer::from_str(text);
     let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
@@ -254,138 +280,14 @@ fn json_message(e: &serde_json::Error) -> String {
         .unwrap_or(text)
 }
 
-/// A scene resolved against a volume, ready to render frames (tables, prefilter, camera).
-#[pyclass(frozen, module = "voxcast._voxcast")]
-struct NativeRenderer {
-    inner: Renderer,
-}
-
-/// Converts a frame to the requested pixel layout: (bytes per channel = 1 or 4, RGBA data).
-enum Pixels {
-    U8(Vec<u8>),
-    F32(Vec<f32>),
-}
-
-fn convert(image: &Image, kind: &str, background: [f32; 3]) -> PyResult<Pixels> {
-    Ok(match kind {
-        "rgba8" => Pixels::U8(image.to_rgba8()),
-        "over8" => {
-            let rgb = image.to_rgb8_over(background);
-            let mut out = Vec::with_capacity(image.pixels.len() * 4);
-            for p in rgb.chunks_exact(3) {
-                out.extend_from_slice(&[p[0], p[1], p[2], 255]);
-            }
-            Pixels::U8(out)
-        }
-        "premultiplied32" => Pixels::F32(image.pixels.iter().flat_map(|p| p.to_array()).collect()),
-        "straight32" => Pixels::F32(
-            image
-                .pixels
-                .iter()
-                .flat_map(|p| {
-                    let a = p.w.clamp(0.0, 1.0);
-                    let rgb = if a > 0.0 {
-                        (p.truncate() / a).clamp(glam::Vec3::ZERO, glam::Vec3::ONE)
-                    } else {
-                        glam::Vec3::ZERO
-                    };
-                    [rgb.x, rgb.y, rgb.z, a]
-                })
-                .collect(),
-        ),
-        "over32" => Pixels::F32(
-            image
-                .pixels
-                .iter()
-                .flat_map(|p| {
-                    let t = 1.0 - p.w.clamp(0.0, 1.0);
-                    let c = |i: usize| (p[i] + t * background[i]).clamp(0.0, 1.0);
-                    [c(0), c(1), c(2), 1.0]
-                })
-                .collect(),
-        ),
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "unknown pixel layout '{other}'"
-            )))
-        }
-    })
-}
-
-#[pymethods]
-impl NativeRenderer {
-    /// Resolves the scene (JSON) against the volume on `threads` render threads (0 = all cores).
-    #[new]
-    fn new(
-        py: Python<'_>,
-        scene_json: &str,
-        volume: &NativeVolume,
-        threads: usize,
-    ) -> PyResult<NativeRenderer> {
-        let scene = parse_scene(scene_json)?;
-        // The GPU path lives in the CLI for now; `auto` means "GPU if there is one", so the
-        // CPU satisfies it, but an explicit `gpu` must not silently render on the CPU.
-        if scene.render.backend == voxcast::scene::Backend::Gpu {
-            return Err(PyValueError::new_err(
-                "render.backend: 'gpu' is not in the Python package yet; use 'cpu' or 'auto' \
-                 here, or the command line (voxcast render --backend gpu)",
-            ));
-        }
-        let volume = volume.volume.clone();
-        let inner = py
-            .detach(move || Renderer::new(&scene, volume, threads))
-            .map_err(to_py)?;
-        Ok(NativeRenderer { inner })
-    }
-
-    /// Renders one frame with the GIL released; returns ((H, W, 4) array, samples taken).
-    /// `kind`: rgba8 | over8 | straight32 | over32 | premultiplied32.
-    fn render<'py>(&self, py: Python<'py>, kind: &str) -> PyResult<(Bound<'py, PyAny>, u64)> {
-        let background = self.inner.scene().image.background.map(|c| c as f32);
-        let (pixels, samples, w, h) = py.detach(|| {
-            let frame = self.inner.render(None);
-            let pixels = convert(&frame.image, kind, background);
-            (
-                pixels,
-                frame.samples,
-                frame.image.width as usize,
-                frame.image.height as usize,
-            )
-        });
-        let array = match pixels? {
-            Pixels::U8(v) => PyArray1::from_vec(py, v).reshape([h, w, 4])?.into_any(),
-            Pixels::F32(v) => PyArray1::from_vec(py, v).reshape([h, w, 4])?.into_any(),
-        };
-        Ok((array, samples))
-    }
-
-    /// Renders one frame and writes it as the CLI's `render` does (RGB over the background when
-    /// the scene composites, else straight-alpha RGBA). Returns the samples taken.
-    fn write_png(&self, py: Python<'_>, path: PathBuf) -> PyResult<u64> {
-        let image = &self.inner.scene().image;
-        let background = image
-            .composite_background
-            .then(|| image.background.map(|c| c as f32));
-        py.detach(|| {
-            let frame = self.inner.render(None);
-            frame
-                .image
-                .write_png(&path, background)
-                .map(|()| frame.samples)
-        })
+/// Places the scene's camera around the volume, raising what rendering would (the eye on the
+/// target, an up along the view): lets Python report a bad camera when it is set.
+#[pyfunction]
+fn check_camera(scene_json: &str, volume: &NativeVolume) -> PyResult<()> {
+    let scene = parse_scene(scene_json)?;
+    voxcast::render::place_camera(&scene, &volume.volume)
+        .map(|_| ())
         .map_err(to_py)
-    }
-
-    /// The scene being rendered, as JSON.
-    fn scene_json(&self) -> String {
-        self.inner.scene().to_json()
-    }
-
-    /// Bytes held beyond the volume (prefilter coefficients, tables).
-    #[getter]
-    fn extra_bytes(&self) -> usize {
-        self.inner.extra_bytes()
-    }
 }
 
 /// Parses and validates a scene (JSON text); returns it normalized, every default filled in.
@@ -554,8 +456,9 @@ fn write_png(path: PathBuf, array: PyReadonlyArray3<'_, u8>) -> PyResult<()> {
 #[pymodule]
 fn _voxcast(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeVolume>()?;
-    m.add_class::<NativeRenderer>()?;
+    m.add_class::<renderer::NativeRenderer>()?;
     m.add_function(wrap_pyfunction!(normalize_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(check_camera, m)?)?;
     m.add_function(wrap_pyfunction!(load_scene, m)?)?;
     m.add_function(wrap_pyfunction!(parse_scene_text, m)?)?;
     m.add_function(wrap_pyfunction!(synthetic_volume, m)?)?;

@@ -247,13 +247,3 @@ def test_replace_leaves_the_original_alone(ml):
     other = scene.replace(mode="mip", shading=True, transfer_function="marschner-lobb")
     assert scene.mode == "composite" and not scene.shading["enabled"]
     assert other.mode == "mip" and other.shading["enabled"] and other.volume is scene.volume
-
-
-def test_backend_gpu_is_refused_clearly_and_auto_renders_on_the_cpu(ml):
-    # The GPU path is the command line's for now: an explicit "gpu" must not silently fall
-    # back, while "auto" (GPU if there is one) is satisfied by the CPU.
-    with pytest.raises(ValueError, match=r"render\.backend: 'gpu' is not in the Python package"):
-        voxcast.Scene(ml, backend="gpu", **SIZE).render()
-    auto = voxcast.Scene(ml, backend="auto", **SIZE).render()
-    cpu = voxcast.Scene(ml, **SIZE).render()
-    assert (auto == cpu).all()

@@ -619,7 +619,7 @@ fn tables(
 }
 
 /// Places the scene's camera around the volume (orbit form) or at its explicit eye.
-fn place_camera(scene: &Scene, volume: &Volume) -> Result<Camera> {
+pub fn place_camera(scene: &Scene, volume: &Volume) -> Result<Camera> {
     let c = &scene.camera;
     let (lo, hi) = volume.grid().bounds();
     let centre = (lo + hi) * 0.5;

@@ -8,7 +8,10 @@ from typing import Any, Dict, Optional, Sequence
 from . import _voxcast as _native
 
 #: The scene's `camera` keys.
-CAMERA_KEYS = ("projection", "fov_y_deg", "direction", "distance_factor", "up", "eye", "target", "azimuth", "elevation")
+CAMERA_KEYS = ("projection", "fov_y_deg", "direction", "distance_factor", "up", "eye", "target", "azimuth", "elevation", "view")
+#: Views in the patient's frame (``view=``), as the CLI's ``--view``: the camera on that side of the
+#: patient, from the volume's direction matrix (LPS).
+VIEWS = ("anterior", "posterior", "left", "right", "superior", "inferior")
 _VECTORS = ("direction", "up", "eye", "target")
 
 
@@ -30,6 +33,12 @@ class Camera:
     optional ``target`` (default: the volume's centre). ``projection`` is ``"perspective"`` or
     ``"orthographic"``; ``fov_y_deg`` the vertical field of view. Keys not given take the
     engine's defaults (``Camera().direction`` shows them).
+
+    Anatomical form: ``view`` (``"anterior"``, ``"posterior"``, ``"left"``, ``"right"``,
+    ``"superior"``, ``"inferior"``) puts the camera on that side of the patient using the
+    volume's orientation (its direction matrix: files carry one, numpy volumes get it from
+    :meth:`Volume.from_affine` & co.; identity otherwise), replacing ``direction`` and ``up``;
+    ``azimuth``/``elevation`` still turn from there. The same as ``voxcast render --view``.
     """
 
     __slots__ = ("_spec",)
@@ -46,10 +55,11 @@ class Camera:
         target: Optional[Sequence[float]] = None,
         azimuth: Optional[float] = None,
         elevation: Optional[float] = None,
+        view: Optional[str] = None,
     ) -> None:
         given = dict(
             projection=projection, fov_y_deg=fov_y_deg, direction=direction, distance_factor=distance_factor,
-            up=up, eye=eye, target=target, azimuth=azimuth, elevation=elevation,
+            up=up, eye=eye, target=target, azimuth=azimuth, elevation=elevation, view=view,
         )
         self._spec = _clean({k: v for k, v in given.items() if v is not None})
 
@@ -124,6 +134,7 @@ class Camera:
     target = property(lambda self: self._get("target"), doc="Explicit target (world), or None (the centre).")
     azimuth = property(lambda self: self._get("azimuth"), doc="Orbit angle about up, degrees.")
     elevation = property(lambda self: self._get("elevation"), doc="Orbit angle towards up, degrees.")
+    view = property(lambda self: self._get("view"), doc="Anatomical view (anterior, …), or None.")
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Camera) and self._spec == other._spec
@@ -149,6 +160,10 @@ def _clean(spec: Dict[str, Any]) -> Dict[str, Any]:
             out[k] = vec
         elif k == "projection":
             out[k] = str(v)
+        elif k == "view":
+            if v not in VIEWS:
+                raise ValueError(f"camera.view: expected one of {', '.join(VIEWS)}, got {v!r}")
+            out[k] = v
         else:
             try:
                 out[k] = float(v)

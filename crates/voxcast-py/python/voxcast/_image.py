@@ -3,11 +3,18 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from typing import Any, Optional, Sequence, Union
 
 import numpy as np
 
 from . import _voxcast as _native
+
+#: Suffixes written through Pillow: (Pillow format, whether it keeps alpha).
+_PILLOW_FORMATS = {
+    ".jpg": ("JPEG", False), ".jpeg": ("JPEG", False), ".tif": ("TIFF", True), ".tiff": ("TIFF", True),
+    ".webp": ("WEBP", True), ".bmp": ("BMP", False),
+}
 
 
 class Image(np.ndarray):
@@ -47,9 +54,42 @@ class Image(np.ndarray):
         """The image encoded as PNG (the CLI's encoder settings)."""
         return _native.encode_png(self.to_uint8())
 
-    def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
-        """Writes the image as PNG (atomically: a temporary file, then renamed)."""
-        _native.write_png(os.fspath(path), self.to_uint8())
+    def save(self, path: Union[str, "os.PathLike[str]"], *, background: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        """Writes the image, in the format its suffix names, atomically (a temporary file, then
+        renamed). ``.png`` is written by voxcast (the CLI's encoder); ``.jpg``/``.jpeg``,
+        ``.tif``/``.tiff``, ``.webp`` and ``.bmp`` through Pillow (JPEG and BMP hold no alpha:
+        the image is put over ``background``, linear RGB 0..1). Any other suffix, or Pillow
+        missing, raises ``ValueError`` — never a file whose bytes disagree with its name."""
+        target = os.fspath(path)
+        suffix = os.path.splitext(target)[1].lower()
+        if suffix == ".png":
+            _native.write_png(target, self.to_uint8())
+            return
+        if suffix not in _PILLOW_FORMATS:
+            raise ValueError(
+                f"{target!r}: cannot tell the image format from {suffix or 'no suffix'!r} "
+                f"(voxcast writes .png, and {', '.join(sorted(_PILLOW_FORMATS))} with Pillow)"
+            )
+        try:
+            from PIL import Image as PILImage
+        except ImportError:
+            raise ValueError(f"{target!r}: writing {suffix} needs Pillow (pip install pillow); .png needs nothing") from None
+        fmt, keeps_alpha = _PILLOW_FORMATS[suffix]
+        a = self.to_uint8()
+        if a.shape[2] == 4 and not keeps_alpha:
+            a = composite_rgb8(self, background)
+        directory = os.path.dirname(os.path.abspath(target))
+        fd, tmp = tempfile.mkstemp(prefix=".voxcast-", suffix=suffix, dir=directory)
+        try:
+            with os.fdopen(fd, "wb") as out:
+                PILImage.fromarray(a.squeeze(2) if a.shape[2] == 1 else a).save(out, format=fmt)
+            os.replace(tmp, target)
+        except BaseException:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+            raise
 
     def _repr_png_(self) -> Optional[bytes]:
         """Jupyter's display hook: the image as PNG (None for arrays that are no image)."""

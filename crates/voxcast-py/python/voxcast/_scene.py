@@ -7,12 +7,15 @@ import json
 import math
 import os
 import threading
+import warnings
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from . import _progress
 from . import _voxcast as _native
+from ._progress import ProgressArg
 from ._camera import DEFAULTS, Camera
 from ._image import Image
 from ._transfer import TransferFunction
@@ -33,6 +36,8 @@ SHADING_KEYS = ("enabled", "ambient", "diffuse", "specular", "shininess", "light
 ARRAY_PLACEHOLDER = "<array>"
 
 _DTYPES = {"uint8": "8", "float32": "32"}
+#: The backends a scene renders on (`render.backend`).
+BACKENDS = ("cpu", "gpu", "auto")
 
 
 def _shading_dict(shading: Any) -> Dict[str, Any]:
@@ -58,7 +63,9 @@ class Scene:
 
     ``Scene(volume, transfer_function, camera=..., **options)``: ``volume`` is a
     :class:`Volume` (or a 3-D numpy array, wrapped without a copy where possible);
-    ``transfer_function`` a :class:`TransferFunction` or a preset name. Every other scene option
+    ``transfer_function`` a :class:`TransferFunction` or a preset name (default: the
+    ``grayscale`` preset, at full opacity for the projection modes — see
+    :func:`default_transfer_function`). Every other scene option
     is a keyword with the scene schema's name: image keys (``width``, ``height``,
     ``background``, ``composite_background``), render keys (``mode``, ``step``,
     ``interpolation``, ``iso_value``, ``classification``, ``compositing``,
@@ -69,19 +76,79 @@ class Scene:
     attributes (``scene.mode = "mip"``).
     """
 
+    # The scene options as attributes (properties installed after the class), declared here
+    # for type checkers and autocompletion.
+    width: int
+    height: int
+    background: List[float]
+    composite_background: bool
+    mode: str
+    step: float
+    interpolation: str
+    iso_value: Optional[float]
+    classification: str
+    compositing: str
+    early_termination: float
+    jitter: bool
+    seed: int
+    refinement: str
+    acceleration: Any
+    roulette_threshold: float
+    roulette_survival: float
+    presence_threshold: float
+    homogeneity_threshold: float
+    beta_threshold: float
+    backend: str
+
     def __init__(
         self,
         volume: Union[Volume, np.ndarray],
-        transfer_function: Union[TransferFunction, str, Dict[str, Any]] = "grayscale",
+        transfer_function: Optional[Union[TransferFunction, str, Dict[str, Any]]] = None,
         *,
         camera: Optional[Union[Camera, Dict[str, Any]]] = None,
         shading: Optional[Union[bool, Dict[str, Any]]] = None,
-        **options: Any,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        background: Optional[Sequence[float]] = None,
+        composite_background: Optional[bool] = None,
+        mode: Optional[str] = None,
+        step: Optional[float] = None,
+        interpolation: Optional[str] = None,
+        iso_value: Optional[float] = None,
+        classification: Optional[str] = None,
+        compositing: Optional[str] = None,
+        early_termination: Optional[float] = None,
+        jitter: Optional[bool] = None,
+        seed: Optional[int] = None,
+        refinement: Optional[str] = None,
+        acceleration: Optional[Union[str, Dict[str, Any]]] = None,
+        roulette_threshold: Optional[float] = None,
+        roulette_survival: Optional[float] = None,
+        presence_threshold: Optional[float] = None,
+        homogeneity_threshold: Optional[float] = None,
+        beta_threshold: Optional[float] = None,
+        backend: Optional[str] = None,
+        **unknown: Any,
     ) -> None:
+        if unknown:
+            known = ", ".join(IMAGE_KEYS + RENDER_KEYS + ("camera", "shading"))
+            raise TypeError(f"Scene() got an unknown option '{next(iter(unknown))}' (scene options: {known})")
+        given = dict(
+            width=width, height=height, background=background, composite_background=composite_background,
+            mode=mode, step=step, interpolation=interpolation, iso_value=iso_value,
+            classification=classification, compositing=compositing, early_termination=early_termination,
+            jitter=jitter, seed=seed, refinement=refinement, acceleration=acceleration,
+            roulette_threshold=roulette_threshold, roulette_survival=roulette_survival,
+            presence_threshold=presence_threshold, homogeneity_threshold=homogeneity_threshold,
+            beta_threshold=beta_threshold, backend=backend,
+        )
+        options = {k: v for k, v in given.items() if v is not None}
         self._volume = volume if isinstance(volume, Volume) else Volume(volume)
+        auto_tf = transfer_function is None
+        mode = options.get("mode", "composite")
         d: Dict[str, Any] = {
             "volume": {"source": ARRAY_PLACEHOLDER},
-            "transfer_function": _tf(transfer_function).to_dict(),
+            "transfer_function": (default_transfer_function(mode) if auto_tf else _tf(transfer_function)).to_dict(),
             "camera": _camera(camera).to_dict(),
             "image": {},
             "render": {},
@@ -91,18 +158,25 @@ class Scene:
         for k, v in options.items():
             if k in IMAGE_KEYS:
                 d["image"][k] = list(v) if k == "background" else v
-            elif k in RENDER_KEYS:
-                d["render"][k] = v
             else:
-                known = ", ".join(IMAGE_KEYS + RENDER_KEYS + ("camera", "shading"))
-                raise TypeError(f"Scene() got an unknown option '{k}' (scene options: {known})")
+                d["render"][k] = v
         self._init(_normalize(d), self._volume)
+        self._auto_tf = auto_tf
+        self._check_camera()
 
     def _init(self, d: Dict[str, Any], volume: Volume) -> None:
         self._volume = volume
         self._d = d
         self._lock = threading.Lock()
         self._cache: Optional[Tuple[Tuple[str, int], Any]] = None
+        self._auto_tf = False
+
+    def _check_camera(self) -> None:
+        """Places the camera around the volume now, so a camera that cannot render (the eye on
+        its target, ``up`` along the view) raises ``ValueError`` when it is set, not at render."""
+        d = json.loads(json.dumps(self._d))
+        d["volume"] = {"source": ARRAY_PLACEHOLDER}
+        _native.check_camera(json.dumps(d), self._volume._native)
 
     # ---- construction from scene files ---------------------------------------------------
     @classmethod
@@ -167,7 +241,13 @@ class Scene:
 
     @volume.setter
     def volume(self, volume: Union[Volume, np.ndarray]) -> None:
-        self._volume = volume if isinstance(volume, Volume) else Volume(volume)
+        new = volume if isinstance(volume, Volume) else Volume(volume)
+        old, self._volume = self._volume, new
+        try:
+            self._check_camera()
+        except ValueError:
+            self._volume = old
+            raise
         self._cache = None
 
     @property
@@ -178,6 +258,7 @@ class Scene:
     @transfer_function.setter
     def transfer_function(self, tf: Union[TransferFunction, str, Dict[str, Any]]) -> None:
         self._update({"transfer_function": _tf(tf).to_dict()})
+        self._auto_tf = False
 
     @property
     def camera(self) -> Camera:
@@ -210,13 +291,23 @@ class Scene:
                         d[section].pop(k, None)
                     else:
                         d[section][k] = v
-        self._d = _normalize(d)
+        if self._auto_tf and "transfer_function" not in patch:
+            d["transfer_function"] = default_transfer_function(d["render"].get("mode", "composite")).to_dict()
+        normalized = _normalize(d)
+        old, self._d = self._d, normalized
+        if "camera" in patch or "image" in patch:
+            try:
+                self._check_camera()
+            except ValueError:
+                self._d = old
+                raise
 
     def replace(self, **changes: Any) -> "Scene":
         """A copy with some parts or options changed (same keywords as the constructor, plus
         ``volume``); the volume's voxels are shared, never copied."""
         new = Scene.__new__(Scene)
         new._init(json.loads(json.dumps(self._d)), self._volume)
+        new._auto_tf = self._auto_tf
         for k, v in changes.items():
             if k in ("volume", "transfer_function", "camera", "shading") or k in RENDER_KEYS or k in IMAGE_KEYS:
                 setattr(new, k, v)
@@ -242,12 +333,10 @@ class Scene:
         src = vol.source
         if src is None:
             return {"source": ARRAY_PLACEHOLDER, "spacing": list(vol.spacing)}
-        if "fetch" not in src and "size" not in src and json_dir is not None:
-            path = Path(src["source"])
-            try:
-                src["source"] = os.path.relpath(path, json_dir)
-            except ValueError:  # another drive (Windows)
-                src["source"] = str(path)
+        if "fetch" not in src and "size" not in src:
+            # Absolute, so the scene file still finds its volume after it is moved or copied
+            # elsewhere (a file written with `volume_file=` travels with it: relative there).
+            src["source"] = str(Path(src["source"]).resolve())
         if "size" not in src:  # a file: its spacing is part of what the scene renders
             src["spacing"] = list(vol.spacing)
         return src
@@ -255,8 +344,8 @@ class Scene:
     def to_json(self, path: Optional[PathLike] = None, *, volume_file: Optional[PathLike] = None) -> str:
         """The scene as JSON (the engine's own formatting); written to ``path`` when given.
 
-        A synthetic or file volume is written as its ``volume`` section (file paths relative to
-        ``path``'s folder). A numpy-backed volume has no file: give ``volume_file="name.npy"``
+        A synthetic or file volume is written as its ``volume`` section; a file's path is
+        written absolute, so the scene still resolves after the JSON is moved. A numpy-backed volume has no file: give ``volume_file="name.npy"``
         to save its voxels there (relative to ``path``'s folder) and reference it; writing a
         file without it raises ``ValueError``, and the returned text alone holds
         ``"source": "<array>"`` (read it back with ``Scene.from_json(text, volume=...)``).
@@ -276,14 +365,20 @@ class Scene:
         return text
 
     # ---- rendering ---------------------------------------------------------------------------
-    def _renderer(self, width: Optional[int], height: Optional[int], threads: int) -> Tuple[Any, bool]:
+    def _renderer(
+        self, width: Optional[int], height: Optional[int], threads: int, backend: Optional[str] = None
+    ) -> Tuple[Any, bool]:
         d = self._d
-        if width is not None or height is not None:
+        if width is not None or height is not None or backend is not None:
             d = json.loads(json.dumps(d))
             if width is not None:
                 d["image"]["width"] = int(width)
             if height is not None:
                 d["image"]["height"] = int(height)
+            if backend is not None:
+                if backend not in BACKENDS:
+                    raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, not {backend!r}")
+                d["render"]["backend"] = backend
         text = json.dumps(d)
         threads = int(threads)
         if threads < 0:
@@ -294,6 +389,9 @@ class Scene:
         if cached is not None and cached[0] == key:
             return cached[1], d["image"]["composite_background"]
         renderer = _native.NativeRenderer(text, self._volume._native, threads)
+        for note in renderer.notes:
+            if note.startswith(("warning:", "note:")):
+                warnings.warn(f"voxcast: {note}", RuntimeWarning, stacklevel=3)
         with self._lock:
             self._cache = (key, renderer)
         return renderer, d["image"]["composite_background"]
@@ -306,6 +404,8 @@ class Scene:
         dtype: Any = "uint8",
         threads: int = 0,
         premultiplied: bool = False,
+        backend: Optional[str] = None,
+        progress: ProgressArg = None,
     ) -> Image:
         """Renders the scene; returns an (H, W, 4) :class:`Image` (a numpy array).
 
@@ -313,29 +413,67 @@ class Scene:
         (the PNG's values, bit for bit) or float32 (0..1; ``premultiplied=True`` gives the
         engine's raw opacity-weighted colour). With ``composite_background`` the colour is over
         the background and alpha is opaque. ``threads`` caps the engine's threads (0 = one per
-        core). The GIL is released while the engine renders.
+        core). ``backend`` (``"cpu"``, ``"gpu"``, ``"auto"``) overrides the scene's
+        ``render.backend`` for this call: ``"gpu"`` renders on a GPU adapter (Mesa's software
+        Vulkan driver counts) or raises ``RuntimeError``; ``"auto"`` takes a hardware GPU when
+        there is one and warns when it falls back to the CPU. The GIL is released while the
+        engine renders; Ctrl-C (``KeyboardInterrupt``) stops a CPU frame within a tile.
+        ``progress``: ``None`` draws a bar (terminal or notebook) once a frame takes over a
+        second, ``True`` always, ``False`` never; a callable gets ``(tiles done, tiles)``.
         """
         name = np.dtype(dtype).name
         if name not in _DTYPES:
             raise ValueError(f"dtype must be uint8 or float32, not {name}")
         if premultiplied and name != "float32":
             raise ValueError("premultiplied=True needs dtype=float32")
-        renderer, composited = self._renderer(width, height, threads)
+        renderer, composited = self._renderer(width, height, threads, backend)
         if premultiplied:
             kind = "premultiplied32"
         else:
             kind = ("over" if composited else ("rgba" if name == "uint8" else "straight")) + _DTYPES[name]
-        array, _samples = renderer.render(kind)
+        bar = _progress.callback(progress)
+        try:
+            array, _samples = renderer.render(kind, bar)
+        finally:
+            if isinstance(bar, _progress.Bar):
+                bar.close()
         image = array.view(Image)
         image.composited = bool(composited) and not premultiplied
         image.premultiplied = premultiplied
         return image
 
-    def save(self, path: PathLike, width: Optional[int] = None, height: Optional[int] = None, *, threads: int = 0) -> None:
+    @property
+    def backend_in_use(self) -> str:
+        """What the last render ran on: ``"cpu"`` or ``"gpu:<adapter>"`` (renders once if none has)."""
+        renderer, _ = self._renderer(None, None, 0)
+        return str(renderer.backend)
+
+    def save(
+        self,
+        path: PathLike,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        *,
+        threads: int = 0,
+        backend: Optional[str] = None,
+        progress: ProgressArg = None,
+    ) -> None:
         """Renders and writes a PNG, byte for byte what ``voxcast render SCENE.json -o PATH``
-        writes (RGB over the background with ``composite_background``, else RGBA)."""
-        renderer, _ = self._renderer(width, height, threads)
-        renderer.write_png(os.fspath(path))
+        writes (RGB over the background with ``composite_background``, else RGBA), atomically.
+        Other suffixes (``.jpg``, ``.tif``, ``.webp``, ``.bmp``) go through
+        :meth:`Image.save` (Pillow), formats without alpha over the scene's background."""
+        suffix = Path(os.fspath(path)).suffix.lower()
+        if suffix != ".png":
+            image = self.render(width, height, threads=threads, backend=backend, progress=progress)
+            image.save(path, background=self._d["image"]["background"])
+            return
+        renderer, _ = self._renderer(width, height, threads, backend)
+        bar = _progress.callback(progress)
+        try:
+            renderer.write_png(os.fspath(path), bar)
+        finally:
+            if isinstance(bar, _progress.Bar):
+                bar.close()
 
     def _repr_png_(self) -> bytes:
         """Jupyter's display hook: the rendered scene as PNG."""
@@ -393,6 +531,20 @@ def _rotate(v: np.ndarray, axis: Sequence[float], degrees: float) -> np.ndarray:
     t = math.radians(degrees)
     v = np.asarray(v, dtype=np.float64)
     return v * math.cos(t) + np.cross(k, v) * math.sin(t) + k * np.dot(k, v) * (1 - math.cos(t))
+
+
+#: Modes that show one value per ray (no compositing), for which the default window differs.
+PROJECTIONS = ("mip", "minip", "average")
+
+
+def default_transfer_function(mode: str) -> TransferFunction:
+    """The function a scene gets when none is given: the ``grayscale`` preset (its opacity ramp
+    suits compositing) — and for the projections (MIP, MinIP, average), which show colour ×
+    opacity of one value, the same grey ramp at full opacity, so the brightest voxel is white
+    rather than the preset's 20 % grey."""
+    if mode in PROJECTIONS:
+        return TransferFunction.preset("grayscale", opacity=[(0.0, 1.0), (1.0, 1.0)])
+    return TransferFunction.preset("grayscale")
 
 
 def _tf(tf: Union[TransferFunction, str, Dict[str, Any]]) -> TransferFunction:

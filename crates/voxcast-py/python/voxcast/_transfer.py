@@ -191,6 +191,32 @@ class TransferFunction:
         g = self._resolved.get("gradient_opacity")
         return None if g is None else [tuple(p) for p in g]  # type: ignore[misc]
 
+    def plot(self, volume: Any = None, ax: Any = None) -> Any:
+        """Draws the function with matplotlib (on ``ax``, or a new figure): the opacity curve
+        filled with the colour map, over ``volume``'s histogram (log scale) when given.
+        Returns the axes."""
+        from ._plot import plot
+
+        return plot(self, volume, ax)
+
+    def to_png(self, volume: Any = None, size: Tuple[int, int] = (512, 160)) -> bytes:
+        """The function as a PNG (no matplotlib needed): ``volume``'s histogram (log counts)
+        behind the opacity curve, the colour map and its opacity-weighted version below."""
+        from ._plot import transfer_function_png
+
+        return transfer_function_png(self, volume, size)
+
+    def colorbar(self, volume: Any = None, width: int = 256, height: int = 16) -> np.ndarray:
+        """A colour bar: an (height, width, 4) uint8 RGBA strip, opacity as alpha, low values
+        left (over ``volume``'s range for normalized functions)."""
+        from ._plot import colorbar
+
+        return colorbar(self, volume, width, height)
+
+    def _repr_png_(self) -> bytes:
+        """Jupyter's display hook: the function drawn (see :meth:`to_png`)."""
+        return self.to_png()
+
     def __eq__(self, other: object) -> bool:
         return isinstance(other, TransferFunction) and self._spec == other._spec
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import errno
 import os
+import warnings
 from pathlib import Path
 from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
@@ -99,6 +100,7 @@ class Volume:
         self._array: Optional[np.ndarray] = a
         self._is_view = is_view
         self._source: Optional[Dict[str, Any]] = None
+        _warn_non_finite(self, "the array")
 
     @classmethod
     def _wrap(cls, native: Any, array: Optional[np.ndarray], is_view: bool, source: Optional[Dict[str, Any]]) -> "Volume":
@@ -228,6 +230,65 @@ class Volume:
             source["spacing"] = list(sp)
         return Volume._wrap(self._native.with_geometry(sp, org), self._array, self._is_view, source)
 
+    @property
+    def direction(self) -> Tuple[Triple, Triple, Triple]:
+        """``direction[a]``: the world (LPS) unit vector of grid axis a (x, y, z) — from the file,
+        from :meth:`from_affine` & co., identity for plain arrays. Used by anatomical views."""
+        return tuple(tuple(r) for r in self._native.direction)  # type: ignore[return-value]
+
+    def _with_direction(self, direction: Sequence[Sequence[float]]) -> "Volume":
+        d = tuple(tuple(float(x) for x in r) for r in direction)
+        return Volume._wrap(self._native.with_geometry(self.spacing, self.origin, d), self._array, self._is_view, self._source)
+
+    @classmethod
+    def from_affine(cls, array: Any, affine: Any, *, space: str = "RAS", axes: str = "ijk") -> "Volume":
+        """A volume whose orientation comes from a 4×4 index → world ``affine``.
+
+        ``space``: "RAS" (nibabel, NIfTI, the default) or "LPS" (DICOM, ITK); column a of the
+        affine is one step along array axis a. ``axes``: "ijk" when ``array[i, j, k]`` follows
+        the affine's columns (nibabel's ``get_fdata()``/``dataobj``; the array is transposed
+        to voxcast's ``[k, j, i]`` as a view), "kji" when it is already ``[k, j, i]``. Spacing
+        is the columns' lengths, direction their unit vectors, origin the translation (all
+        kept in LPS, as voxcast's file readers do)."""
+        from ._orientation import from_affine
+
+        return from_affine(cls, array, affine, space=space, axes=axes)
+
+    @classmethod
+    def from_nibabel(cls, image: Any) -> "Volume":
+        """A nibabel image (NIfTI, MGH, …) with its affine: the same grid ``voxcast.load`` reads
+        from the file (scaled values as ``np.asanyarray(image.dataobj)`` gives them)."""
+        from ._orientation import from_nibabel
+
+        return from_nibabel(cls, image)
+
+    @classmethod
+    def from_sitk(cls, image: Any) -> "Volume":
+        """A SimpleITK image with its spacing, origin and direction (LPS, as ITK keeps them)."""
+        from ._orientation import from_sitk
+
+        return from_sitk(cls, image)
+
+    @classmethod
+    def from_pydicom_series(cls, datasets: Any) -> "Volume":
+        """One DICOM series from pydicom datasets (any order): sorted along the slice normal,
+        rescaled to modality units (float32 when a slope/intercept applies), spacing from
+        PixelSpacing and the slice positions, direction from ImageOrientationPatient."""
+        from ._orientation import from_pydicom_series
+
+        return from_pydicom_series(cls, datasets)
+
+    def slices_png(self, height: int = 200) -> bytes:
+        """The three middle slices (across z, y and x), windowed to the 1st–99th percentile, at
+        their physical aspect ratio, side by side, as a PNG."""
+        from ._plot import slices_png
+
+        return slices_png(self, height)
+
+    def _repr_png_(self) -> bytes:
+        """Jupyter's display hook: the three middle slices (see :meth:`slices_png`)."""
+        return self.slices_png()
+
     def __repr__(self) -> str:
         if self._is_view:
             kind = "a view of the caller's array"
@@ -267,7 +328,22 @@ def load(path: PathLike, *, spacing: Optional[Any] = None, mmap: bool = True) ->
         volume = Volume._wrap(_native.read_volume(str(p), fmt), None, False, None)
         if spacing is not None:
             volume = volume.with_spacing(spacing)
+    if not name.endswith(".npy"):
+        _warn_non_finite(volume, str(p))
     volume._source = {"source": str(p.resolve())}
     if spacing is not None:
         volume._source["spacing"] = list(_triple("spacing", spacing))
     return volume
+
+
+def _warn_non_finite(volume: "Volume", what: str) -> None:
+    """Warns, with the count, when NaN/inf voxels will render as the value range's minimum."""
+    n = volume.non_finite_count
+    if n:
+        total = int(np.prod(volume.dims))
+        warnings.warn(
+            f"voxcast: {what} has {n} NaN or infinite voxel(s) of {total} ({100 * n / total:.3g} %); "
+            f"they render as the finite minimum {volume.range[0]:g}",
+            RuntimeWarning,
+            stacklevel=3,
+        )

@@ -146,6 +146,34 @@ impl Scene {
                 "must be finite and non-zero",
             ));
         }
+        if c.up.iter().all(|&x| x == 0.0) || c.up.iter().any(|x| !x.is_finite()) {
+            return Err(Error::invalid(
+                "camera.up",
+                format!(
+                    "must be finite and non-zero (the image's up direction), got {:?}",
+                    c.up
+                ),
+            ));
+        }
+        for (key, point) in [("camera.eye", c.eye), ("camera.target", c.target)] {
+            if let Some(p) = point {
+                if p.iter().any(|x| !x.is_finite()) {
+                    return Err(Error::invalid(key, format!("must be finite, got {p:?}")));
+                }
+            }
+        }
+        if c.eye.is_none() && c.view.is_none() {
+            let (d, u) = (glam::DVec3::from(c.direction), glam::DVec3::from(c.up));
+            if d.normalize().cross(u.normalize()).length() < 1e-9 {
+                return Err(Error::invalid(
+                    "camera.up",
+                    format!(
+                        "{:?} is parallel to camera.direction {:?}: the orbit needs an up that is not the view direction",
+                        c.up, c.direction
+                    ),
+                ));
+            }
+        }
         if !(c.azimuth.is_finite() && c.elevation.is_finite()) {
             return Err(Error::invalid(
                 "camera",
