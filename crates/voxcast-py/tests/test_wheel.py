@@ -2,6 +2,7 @@
 site-packages (scripts/test-python sets VOXCAST_WHEEL to the wheel it built and installed)."""
 
 import os
+import struct
 import zipfile
 from pathlib import Path
 
@@ -23,14 +24,29 @@ def test_the_package_under_test_is_the_installed_wheel():
     here = Path(voxcast.__file__).resolve()
     assert "site-packages" in here.parts, here
     with zipfile.ZipFile(WHEEL) as wheel:
-        ext = [i for i in wheel.infolist() if i.filename.startswith("voxcast/_voxcast")]
+        ext = [i for i in wheel.infolist() if i.filename.startswith("voxcast/_voxcast") and i.filename.endswith(".so")]
     assert len(ext) == 1, [i.filename for i in ext]
     installed = here.parent / Path(ext[0].filename).name
     assert installed.stat().st_size == ext[0].file_size
 
 
+def elf_section_names(data):
+    """The section names of a 64-bit little-endian ELF file."""
+    assert data[:4] == b"\x7fELF" and data[4] == 2 and data[5] == 1, "not a 64-bit little-endian ELF"
+    shoff = struct.unpack_from("<Q", data, 0x28)[0]
+    shentsize, shnum, shstrndx = struct.unpack_from("<HHH", data, 0x3A)
+    def header(i):
+        name, _type, _flags, _addr, offset, size = struct.unpack_from("<IIQQQQ", data, shoff + i * shentsize)
+        return name, offset, size
+    _, str_off, str_size = header(shstrndx)
+    table = data[str_off : str_off + str_size]
+    return [table[n : table.index(b"\0", n)].decode() for n, _, _ in map(header, range(shnum))]
+
+
 def test_the_extension_is_stripped():
     with zipfile.ZipFile(WHEEL) as wheel:
-        ext = next(i for i in wheel.infolist() if i.filename.startswith("voxcast/_voxcast"))
+        ext = next(i for i in wheel.infolist() if i.filename.startswith("voxcast/_voxcast") and i.filename.endswith(".so"))
         data = wheel.read(ext)
-    assert b".debug_info" not in data and b".debug_line" not in data, "debug sections in the extension"
+    names = elf_section_names(data)
+    assert ".text" in names and ".dynsym" in names
+    assert not [n for n in names if n.startswith(".debug") or n == ".symtab"], names
