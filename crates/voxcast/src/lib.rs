@@ -7,6 +7,7 @@
 
 pub mod accel;
 pub mod camera;
+pub mod clip;
 pub mod error;
 pub mod histogram;
 pub mod huge_pages;

@@ -360,7 +360,15 @@ impl Renderer {
     /// Will frames trace eight rays at once? (Packets are on, the CPU has AVX2, and the
     /// scene is one the packet integrator covers: see `Integrator::packets`.)
     pub fn packets_active(&self) -> bool {
-        self.packets && with_field!(self, |field| self.integrator().packets(field))
+        self.packets
+            && !self.cut_faces()
+            && with_field!(self, |field| self.integrator().packets(field))
+    }
+
+    /// Does the scene shade cut faces (composite mode)? Frames then trace one ray at a time.
+    fn cut_faces(&self) -> bool {
+        let r = &self.scene.render;
+        r.mode == Mode::Composite && r.clip.as_ref().is_some_and(|c| c.cut_faces)
     }
 
     /// Bytes held beyond the volume itself: the sum of [`Renderer::memory`].
@@ -691,6 +699,8 @@ mod tiles;
 
 use rays::PixelRays;
 
+#[cfg(test)]
+mod clip_tests;
 #[cfg(test)]
 mod interactive_tests;
 #[cfg(test)]

@@ -92,7 +92,11 @@ impl Integrator<'_> {
                 c *= go.factor(g.length());
             }
             if let Some(shader) = shader {
-                c = shader.shade(c, g, self.min_gradient);
+                c = shader.shade(
+                    c,
+                    crate::clip::shading_gradient(input.cut_face, t, g),
+                    self.min_gradient,
+                );
             }
         }
         c
@@ -120,7 +124,10 @@ impl Integrator<'_> {
                 let mut transmittance = 1.0f32;
                 let mut draws = 0u64;
                 // Post-classified without roulette: the eight-at-a-time loops of `runs`.
-                let fast = self.classification == Classification::Post && self.roulette.is_none();
+                // (Rays entering through a shaded cut face take `segment`, which shades it.)
+                let fast = self.classification == Classification::Post
+                    && self.roulette.is_none()
+                    && input.cut_face.is_none();
                 let plain = fast && shader.is_none() && self.gradient_opacity.is_none();
                 let floor = 1.0 - self.termination;
                 let step = lattice.step;

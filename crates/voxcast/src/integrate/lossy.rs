@@ -123,6 +123,7 @@ impl Integrator<'_> {
                     c *= go.factor(g.length());
                 }
                 if let Some(shader) = shader {
+                    let g = crate::clip::shading_gradient(input.cut_face, t0 + 0.5 * len, g);
                     c = shader.shade(c, g, self.min_gradient);
                 }
             }

@@ -225,9 +225,13 @@ pub struct RayInput {
     pub offset: f32,
     /// Seed of this ray's random stream (Russian roulette), fixed per (scene seed, pixel).
     pub random: u64,
-    /// The stretch to sample, within `[0, length]`: all of it, unless PARC clipped it to the
-    /// data. The lattice still runs from 0, so clipping moves no sample.
+    /// The stretch to sample, within `[0, length]`: all of it, unless the scene's clip or
+    /// PARC narrowed it. The lattice still runs from 0, so clipping moves no sample.
     pub span: Interval,
+    /// Cut-face shading: the outward normal of the clip face the ray entered through, and
+    /// the distance up to which samples shade with it instead of the gradient (see
+    /// [`crate::clip`]).
+    pub cut_face: Option<(Vec3A, f32)>,
 }
 
 /// Reusable per-thread storage, so no ray allocates.

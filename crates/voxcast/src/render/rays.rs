@@ -6,6 +6,7 @@ use glam::DVec3;
 
 use super::Renderer;
 use crate::camera::{intersect_box, CameraRays, Ray};
+use crate::clip::Clip;
 use crate::integrate::RayInput;
 use crate::interval::{IndexRay, Interval};
 
@@ -23,6 +24,8 @@ pub(crate) struct PixelRays {
     jitter: bool,
     /// The scene's seed, from which the jitter and each ray's random stream are drawn.
     seed: u64,
+    /// The scene's clip, when any of it cuts the box.
+    clip: Option<Clip>,
 }
 
 impl PixelRays {
@@ -38,6 +41,7 @@ impl PixelRays {
             inv_spacing: DVec3::from(grid.spacing).recip(),
             jitter: r.jitter,
             seed: r.seed,
+            clip: r.clip.as_ref().and_then(|c| c.resolve(grid)),
         }
     }
 
@@ -55,16 +59,35 @@ impl PixelRays {
         let (t0, t1) = intersect_box(&relative, DVec3::ZERO, self.extent)?;
         let entry = from_lo + ray.direction * t0;
         let length = (t1 - t0) as f32;
+        // Clipping narrows the span; the entry, the length and so the lattice stay.
+        let (span, cut_face) = match &self.clip {
+            None => (
+                Interval {
+                    t0: 0.0,
+                    t1: length,
+                },
+                None,
+            ),
+            Some(clip) => {
+                let kept = clip.span(entry, ray.direction, t1 - t0)?;
+                let span = Interval {
+                    t0: kept.t0 as f32,
+                    t1: (kept.t1 as f32).min(length),
+                };
+                if !(span.t0 < span.t1) {
+                    return None;
+                }
+                (span, kept.cut_face)
+            }
+        };
         let input = RayInput {
             ray: IndexRay {
                 origin: (entry * self.inv_spacing).as_vec3a(),
                 direction: (ray.direction * self.inv_spacing).as_vec3a(),
             },
             length,
-            span: Interval {
-                t0: 0.0,
-                t1: length,
-            },
+            span,
+            cut_face,
             view: ray.direction.as_vec3a(),
             offset: super::sample_offset(self.jitter, self.seed, x, y),
             random: self.seed ^ ((x as u64) << 32 | y as u64).wrapping_mul(0xd1b5_4a32_d192_ed03),

@@ -45,7 +45,7 @@ impl Renderer {
         let tiles_x = w.div_ceil(TILE);
         let tiles = (tiles_x * h.div_ceil(TILE)) as usize;
         let integrator = self.integrator();
-        let packets = self.packets && integrator.packets(field);
+        let packets = self.packets && integrator.packets(field) && !self.cut_faces();
         let rays = PixelRays::new(self);
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
@@ -77,7 +77,12 @@ impl Renderer {
                 let input = |x: u32, y: u32| {
                     let (mut input, _) = rays.input(x, y)?;
                     if let Some(b) = bounds {
-                        input.span = b.span(x, y, input.length);
+                        // Within the clip's span: PARC only narrows it.
+                        let parc = b.span(x, y, input.length);
+                        input.span = Interval {
+                            t0: parc.t0.max(input.span.t0),
+                            t1: parc.t1.min(input.span.t1),
+                        };
                         if !(input.span.t0 < input.span.t1) {
                             return None;
                         }

@@ -388,6 +388,9 @@ pub struct RenderSpec {
     /// β-acceleration (`beta`): once a ray's transmittance falls below this it samples mean
     /// level 1 at twice the step, one level coarser at each further halving (0 = never).
     pub beta_threshold: f64,
+    /// Clipping: a crop box and planes (see [`crate::clip`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clip: Option<crate::clip::ClipSpec>,
 }
 
 impl Default for RenderSpec {
@@ -411,6 +414,7 @@ impl Default for RenderSpec {
             presence_threshold: 0.01,
             homogeneity_threshold: 0.01,
             beta_threshold: 0.1,
+            clip: None,
         }
     }
 }

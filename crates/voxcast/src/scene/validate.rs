@@ -12,6 +12,9 @@ impl Scene {
     /// Checks every value the schema cannot: ranges, required combinations, names.
     pub fn validate(&self) -> Result<()> {
         let r = &self.render;
+        if let Some(clip) = &r.clip {
+            clip.validate()?;
+        }
         if !(r.step.is_finite() && r.step > 0.0) {
             return Err(Error::invalid(
                 "render.step",
