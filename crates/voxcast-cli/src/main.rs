@@ -2,8 +2,10 @@
 
 mod backend;
 mod bench;
+mod clip_flags;
 mod convert;
 mod generate;
+mod histogram2d;
 mod info;
 mod input;
 mod overrides;

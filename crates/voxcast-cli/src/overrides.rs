@@ -88,6 +88,9 @@ pub struct Overrides {
     /// β-acceleration: transmittance below which rays sample coarser levels (with --accel beta).
     #[arg(long, value_name = "T")]
     pub beta_threshold: Option<f64>,
+    /// Clipping: crop box and planes.
+    #[command(flatten)]
+    pub clip: crate::clip_flags::ClipFlags,
 }
 
 /// Parses a scene-schema name (`"mip"`) into the engine's enum, naming the flag on error.
@@ -209,6 +212,7 @@ impl Overrides {
             scene.render.acceleration =
                 voxcast::scene::Acceleration::parse(a).with_context(|| format!("--accel {a}"))?;
         }
+        self.clip.apply(scene)?;
         Ok(())
     }
 }

@@ -24,7 +24,7 @@ PathLike = Union[str, "os.PathLike[str]"]
 RENDER_KEYS = ("mode", "step", "interpolation", "iso_value", "classification", "compositing",
                "early_termination", "jitter", "seed", "refinement", "acceleration",
                "roulette_threshold", "roulette_survival", "presence_threshold",
-               "homogeneity_threshold", "beta_threshold", "backend")
+               "homogeneity_threshold", "beta_threshold", "backend", "clip")
 #: `image` keys of the scene schema.
 IMAGE_KEYS = ("width", "height", "background", "composite_background")
 #: `render.shading` keys of the scene schema.
@@ -62,7 +62,9 @@ class Scene:
     is a keyword with the scene schema's name: image keys (``width``, ``height``,
     ``background``, ``composite_background``), render keys (``mode``, ``step``,
     ``interpolation``, ``iso_value``, ``classification``, ``compositing``,
-    ``early_termination``, ``jitter``, ``seed``, ``refinement``, ``acceleration``) and ``shading`` (True/False or
+    ``early_termination``, ``jitter``, ``seed``, ``refinement``, ``acceleration``, ``clip`` — a dict
+    of ``crop`` ``{"space": "world"|"index", "bounds": [x0, x1, y0, y1, z0, z1]}``, ``planes``
+    ``[[nx, ny, nz, d], ...]`` keeping n·p + d ≥ 0, ``cut_faces``, ``cut_face_width``) and ``shading`` (True/False or
     a dict of ``enabled``, ``ambient``, ``diffuse``, ``specular``, ``shininess``, ``light``,
     ``light_direction``). Options not given take the engine's defaults. The engine checks the
     scene on construction and on every change (``ValueError`` naming the key). Options are also
