@@ -20,6 +20,9 @@ pub struct Args {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Also write the value × gradient-magnitude histogram (log scale, 256²) to this PNG.
+    #[arg(long, value_name = "OUT.png")]
+    pub histogram2d: Option<PathBuf>,
 }
 
 /// Counts of the finite values in `bins` equal bins over the value range.
@@ -42,6 +45,9 @@ fn histogram(volume: &Volume, bins: usize) -> Vec<u64> {
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
     if let Some(p) = args.path.as_deref().filter(|p| voxcast_zarr::is_store(p)) {
+        if args.histogram2d.is_some() {
+            anyhow::bail!("--histogram2d reads a volume file or a scene, not an OME-Zarr store (convert a level first)");
+        }
         return crate::store::info(p, args.json);
     }
     let kind = crate::input::kind(args.path.as_deref(), args.demo)?;
@@ -83,6 +89,16 @@ pub fn run(args: Args) -> Result<()> {
     let r = volume.range();
     let mean = voxcast::volume::mean(&volume);
     let hist = histogram(&volume, 16);
+    let joint = match &args.histogram2d {
+        Some(out) => Some(crate::histogram2d::write(&volume, out)?),
+        None => None,
+    };
+    if let (Some(j), false) = (&joint, args.json) {
+        println!(
+            "histogram2d: {}×{} bins, value {}..{} across, gradient magnitude 0..{} up",
+            j.value_bins, j.gradient_bins, j.values.min, j.values.max, j.max_gradient
+        );
+    }
     if args.json {
         let doc = json!({
             "source": source,
@@ -98,6 +114,7 @@ pub fn run(args: Args) -> Result<()> {
             "max": r.max,
             "mean": mean,
             "histogram": hist,
+            "histogram2d_max_gradient": joint.as_ref().map(|j| j.max_gradient),
             "bytes": volume.bytes(),
             "non_finite": volume.non_finite_count(),
             "warnings": warnings,

@@ -10,6 +10,7 @@ pub mod camera;
 pub mod clip;
 pub mod error;
 pub mod histogram;
+pub mod histogram2d;
 pub mod huge_pages;
 pub mod image;
 pub mod integrate;
