@@ -7,6 +7,7 @@
 //! split into bricks rendered in visibility order, compositing through per-pixel state.
 
 mod bricks;
+mod clip;
 mod context;
 mod error;
 mod params;

@@ -24,4 +24,8 @@ pub(crate) struct Params {
     pub tex_origin: [i32; 4],
     pub image: [u32; 4],
     pub blocks: [u32; 4],
+    /// x: clip half-spaces in use; y: cut-face reach (world, 0 = off).
+    pub clip: [f32; 4],
+    /// The clip's half-spaces: unit normal (xyz) and offset (w), relative to the low corner.
+    pub clip_planes: [[f32; 4]; voxcast::clip::MAX_HALF_SPACES],
 }

@@ -423,6 +423,7 @@ impl GpuRenderer {
                 blocks[2] as u32,
                 (r.seed ^ (r.seed >> 32)) as u32,
             ],
+            ..crate::clip::clip_params(cpu)
         }
     }
 

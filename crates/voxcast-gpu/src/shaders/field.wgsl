@@ -26,6 +26,8 @@ struct Params {
     tex_origin: vec4i,      // xyz: global index of texel 0 of the brick
     image: vec4u,           // width, height, pass index, whether this is the last pass
     blocks: vec4u,          // xyz: macrocells per axis; w: random seed
+    clip: vec4f,            // x: clip half-spaces in use; y: cut-face reach (world, 0 = off)
+    clip_planes: array<vec4f, 12>, // unit normal, offset: kept where dot(n, x) + w >= 0 (x from the low corner)
 }
 
 @group(0) @binding(0) var<uniform> P: Params;

@@ -10,6 +10,44 @@ struct Ray {
     view: vec3f,      // unit, world (grid axes)
     length: f32,      // world distance from entry to exit
     hit: bool,
+    clip: vec2f,      // the stretch the clip keeps, within [0, length] (clip.rs)
+    cut: vec4f,       // cut-face shading: outward normal, and t up to which it shades (-BIG: none)
+}
+
+// The clip's stretch of the ray from `entry` (relative to the low corner) along unit
+// `direction` over [0, length], and the cut face it entered through (clip.rs, Clip::span).
+fn clip_ray(r: ptr<function, Ray>, entry: vec3f, direction: vec3f) {
+    var t0 = 0.0;
+    var t1 = (*r).length;
+    var entered = -1;
+    let count = u32(P.clip.x);
+    for (var i = 0u; i < count; i++) {
+        let h = P.clip_planes[i];
+        let along = dot(h.xyz, direction);
+        let dist = dot(h.xyz, entry) + h.w;
+        if along == 0.0 {
+            if dist < 0.0 {
+                t1 = -1.0;
+            }
+            continue;
+        }
+        let t = -dist / along;
+        if along > 0.0 {
+            if t > t0 {
+                t0 = t;
+                entered = i32(i);
+            }
+        } else if t < t1 {
+            t1 = t;
+        }
+    }
+    (*r).clip = vec2f(t0, t1);
+    (*r).hit = (*r).hit && t1 > t0;
+    (*r).cut = vec4f(0.0, 0.0, 0.0, -BIG);
+    if P.clip.y > 0.0 && entered >= 0 {
+        let n = P.clip_planes[u32(entered)].xyz;
+        (*r).cut = vec4f(-n, t0 + P.clip.y / dot(n, direction));
+    }
 }
 
 fn safe_inverse(d: vec3f) -> vec3f {
@@ -42,6 +80,11 @@ fn camera_ray(pixel: vec2u) -> Ray {
     r.direction = direction * P.inv_spacing.xyz;
     r.view = direction;
     r.length = t1 - t0;
+    r.clip = vec2f(0.0, r.length);
+    r.cut = vec4f(0.0, 0.0, 0.0, -BIG);
+    if P.clip.x > 0.0 && r.hit {
+        clip_ray(&r, entry, direction);
+    }
     return r;
 }
 
@@ -164,7 +207,12 @@ fn segment(t: f32, len: f32, p: vec3f) -> vec4f {
             c *= gradient_opacity(length(g));
         }
         if SHADING {
-            c = shade(c, g);
+            // Within a cut face's reach, its normal (clip.rs, shading_gradient).
+            var gs = g;
+            if t < ray.cut.w {
+                gs = -ray.cut.xyz * 1e18;
+            }
+            c = shade(c, gs);
         }
     }
     return c;
@@ -511,17 +559,20 @@ fn main(@builtin(global_invocation_id) gid: vec3u, @builtin(workgroup_id) wid: v
     }
     lattice = lattice_new(ray.length, P.right.w, offset);
     random_seed = hash(P.blocks.w ^ hash(pixel_index));
-    let span = brick_span();
+    // The clip only narrows the pass's stretch (clip.rs): the lattice stays.
+    let brick = brick_span();
+    let span = vec2f(max(brick.x, ray.clip.x), min(brick.y, ray.clip.y));
     span_t0 = span.x;
     span_t1 = span.y;
-    span_is_end = span.y >= ray.length;
+    span_is_end = brick.y >= ray.length || ray.clip.y <= brick.y;
     let composite_done = MODE == 0u && !BACK_TO_FRONT && (aux.x <= P.up.w);
     let iso_done = MODE == 4u && colour.w >= 1.0 - P.up.w;
+    if MODE == 4u && ray.hit && brick.x == 0.0 && brick.y >= brick.x {
+        // The entry point itself brackets the first sample, even where the clip keeps
+        // nothing of the entry brick (the stretch below is then empty).
+        aux = vec4f(aux.xy, 0.0, value(at(ray, 0.0)));
+    }
     if ray.hit && span.y >= span.x && !composite_done && !iso_done {
-        if MODE == 4u && span.x == 0.0 {
-            // The entry point itself brackets the first sample.
-            aux = vec4f(aux.xy, 0.0, value(at(ray, 0.0)));
-        }
         if MODE == 1u || MODE == 2u || MODE == 3u {
             project_interval(0.0, ray.length);
         } else if MODE == 0u && BACK_TO_FRONT {
