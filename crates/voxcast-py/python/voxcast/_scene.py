@@ -101,6 +101,7 @@ class Scene:
     homogeneity_threshold: float
     beta_threshold: float
     backend: str
+    clip: Optional[Dict[str, Any]]
 
     def __init__(
         self,
@@ -130,6 +131,7 @@ class Scene:
         homogeneity_threshold: Optional[float] = None,
         beta_threshold: Optional[float] = None,
         backend: Optional[str] = None,
+        clip: Optional[Dict[str, Any]] = None,
         **unknown: Any,
     ) -> None:
         if unknown:
@@ -142,7 +144,7 @@ class Scene:
             jitter=jitter, seed=seed, refinement=refinement, acceleration=acceleration,
             roulette_threshold=roulette_threshold, roulette_survival=roulette_survival,
             presence_threshold=presence_threshold, homogeneity_threshold=homogeneity_threshold,
-            beta_threshold=beta_threshold, backend=backend,
+            beta_threshold=beta_threshold, backend=backend, clip=clip,
         )
         options = {k: v for k, v in given.items() if v is not None}
         self._volume = volume if isinstance(volume, Volume) else Volume(volume)
