@@ -498,3 +498,38 @@ fn geology_vti_int64_cell_data() {
     assert_eq!(f.volume.grid().origin, [0.5, 0.5, 0.5]);
     assert!(f.warnings.iter().any(|w| w.contains("cell")));
 }
+
+/// MIP and MinIP skipping on real data: the CT (i16, 233×167×191) renders bit-identically
+/// with and without it, in both modes, with fewer samples for MIP.
+#[test]
+fn ct_projection_skipping_changes_no_pixel() {
+    let Some(f) = load("ct-chest/example_ct.nii.gz") else {
+        return;
+    };
+    let volume = std::sync::Arc::new(f.volume);
+    let text = include_str!("../../../bench/scenes/ct-chest-bone.json");
+    let mut scene =
+        voxcast::Scene::from_json(text, std::path::Path::new("ct-chest-bone.json")).unwrap();
+    scene.image.width = 96;
+    scene.image.height = 96;
+    for mode in [voxcast::scene::Mode::Mip, voxcast::scene::Mode::Minip] {
+        scene.render.mode = mode;
+        let frame = |ess: bool| {
+            let mut s = scene.clone();
+            s.render.acceleration.ess = ess;
+            voxcast::Renderer::new(&s, volume.clone(), 2)
+                .unwrap()
+                .render(None)
+        };
+        let (plain, skipped) = (frame(false), frame(true));
+        assert!(plain.image.pixels.iter().any(|p| p.w > 0.0), "{mode:?}");
+        assert_eq!(plain.image, skipped.image, "{mode:?}: skipping moved a pixel");
+        eprintln!(
+            "{mode:?}: {:.1}% of the samples",
+            100.0 * skipped.samples as f64 / plain.samples as f64
+        );
+        if mode == voxcast::scene::Mode::Mip {
+            assert!(skipped.samples < plain.samples);
+        }
+    }
+}

@@ -8,7 +8,8 @@ use std::sync::Arc;
 use glam::DVec3;
 
 use crate::accel::{
-    DepthBounds, Macrocells, Occupancy, ParcBoxes, Pyramid, PyramidClass, SkipIntervals, Visibility,
+    DepthBounds, ExtremeBounds, Macrocells, Occupancy, ParcBoxes, Pyramid, PyramidClass,
+    SkipIntervals, Visibility,
 };
 use crate::camera::{orbit, Camera};
 use crate::error::{Error, Result};
@@ -90,6 +91,8 @@ pub struct Renderer {
     /// Mean/min/max pyramids (per volume) and their classification (per transfer function),
     /// for the lossy techniques.
     pyramid: Option<(Pyramid, PyramidClass)>,
+    /// MIP / MinIP skipping: block bounds (per volume) and thresholds (per transfer function).
+    extremes: Option<(Macrocells, ExtremeBounds)>,
     /// Trace eight rays at once where the integrator can (see [`Renderer::set_packets`]).
     packets: bool,
     pool: rayon::ThreadPool,
@@ -145,6 +148,7 @@ impl Renderer {
             skipping: None,
             parc: None,
             pyramid: None,
+            extremes: None,
             packets: packets_enabled(),
             pool,
         };
@@ -156,6 +160,7 @@ impl Renderer {
                 .map(|(_, o)| renderer.pool.install(|| ParcBoxes::build(o)));
         }
         renderer.pyramid = renderer.build_pyramid();
+        renderer.extremes = renderer.build_extremes();
         Ok(renderer)
     }
 
@@ -178,24 +183,42 @@ impl Renderer {
     }
 
     /// Macrocells and occupancy when the scene asks for empty-space skipping and its mode
-    /// can use it (composite and isosurface; projections look at every value).
+    /// can use it (composite and isosurface; MIP and MinIP skip by `build_extremes`).
     fn build_skipping(&self) -> Option<(Macrocells, Occupancy)> {
         let r = &self.scene.render;
         let wanted = r.acceleration.ess || r.acceleration.parc;
         if !wanted || !matches!(r.mode, Mode::Composite | Mode::Isosurface) {
             return None;
         }
+        let cells = self.macrocells();
+        let occupancy = self.occupancy_for(&cells);
+        Some((cells, occupancy))
+    }
+
+    /// Macrocells and their MIP / MinIP thresholds when the scene asks for empty-space
+    /// skipping in one of those modes.
+    fn build_extremes(&self) -> Option<(Macrocells, ExtremeBounds)> {
+        let r = &self.scene.render;
+        if !r.acceleration.ess || !matches!(r.mode, Mode::Mip | Mode::Minip) {
+            return None;
+        }
+        let cells = self.macrocells();
+        let bounds = ExtremeBounds::build(&cells, &self.display_lut);
+        Some((cells, bounds))
+    }
+
+    /// The block bounds of the scene's reconstruction.
+    fn macrocells(&self) -> Macrocells {
+        let r = &self.scene.render;
         let dims = self.volume.grid().dims;
-        let cells = self.pool.install(|| match &self.coefficients {
+        self.pool.install(|| match &self.coefficients {
             Some(c) => Macrocells::build(c, dims, r.interpolation),
             None => with_voxels!(self.volume.data(), |v| Macrocells::build(
                 v,
                 dims,
                 r.interpolation
             )),
-        });
-        let occupancy = self.occupancy_for(&cells);
-        Some((cells, occupancy))
+        })
     }
 
     /// The occupancy of `cells` under the current classification (with proximity distances
@@ -303,6 +326,10 @@ impl Renderer {
                 .as_ref()
                 .map(|(_, o)| self.pool.install(|| ParcBoxes::build(o)));
         }
+        if let Some((cells, _)) = self.extremes.take() {
+            let bounds = ExtremeBounds::build(&cells, &self.display_lut);
+            self.extremes = Some((cells, bounds));
+        }
         if let Some((pyramid, _)) = self.pyramid.take() {
             let class = self
                 .pool
@@ -344,6 +371,7 @@ impl Renderer {
                 _ => None,
             };
             self.pyramid = self.build_pyramid();
+            self.extremes = self.build_extremes();
         } else if classification {
             self.reclassify();
         }
@@ -393,7 +421,14 @@ impl Renderer {
                 self.coefficients.as_ref().map_or(0, |c| c.len() * 4),
             ),
             ("tables", tables),
-            ("macrocells", cells),
+            (
+                "macrocells",
+                cells + self.extremes.as_ref().map_or(0, |e| e.0.bytes()),
+            ),
+            (
+                "extreme_bounds",
+                self.extremes.as_ref().map_or(0, |e| e.1.bytes()),
+            ),
             ("occupancy", occupancy),
             ("distances", distances),
             ("parc_boxes", self.parc.as_ref().map_or(0, ParcBoxes::bytes)),
@@ -571,6 +606,7 @@ impl Renderer {
                 Some((_, o)) if r.acceleration.ess => o.cell_mask.as_ref(),
                 _ => None,
             },
+            extremes: self.extremes.as_ref().map(|e| &e.1),
             lossy: self.pyramid.as_ref().map(|(pyramid, class)| {
                 let a = &r.acceleration;
                 let on = |flag: bool, v: f64| if flag { v as f32 } else { 0.0 };

@@ -21,14 +21,14 @@ pub struct SkipIntervals<'a> {
 /// A ray as the walk uses it: with each axis's reciprocal direction worked out once, so
 /// crossing a face costs a multiply, not a division. An axis the ray runs parallel to (or
 /// nearly: a reciprocal past f32's range) has no faces to cross.
-struct WalkRay<'a> {
-    ray: &'a IndexRay,
+pub(super) struct WalkRay<'a> {
+    pub(super) ray: &'a IndexRay,
     /// 1 / direction per axis, 0 where the ray never crosses that axis's faces.
-    inv: [f32; 3],
+    pub(super) inv: [f32; 3],
 }
 
 impl<'a> WalkRay<'a> {
-    fn new(ray: &'a IndexRay) -> WalkRay<'a> {
+    pub(super) fn new(ray: &'a IndexRay) -> WalkRay<'a> {
         let inv = [0, 1, 2].map(|a| {
             let r = 1.0 / ray.direction[a];
             if r.is_finite() {
@@ -56,16 +56,16 @@ impl<'a> WalkRay<'a> {
 }
 
 /// The DDA's state at one block: its coordinates and the distances to the next face per axis.
-struct Walker {
-    cell: [i64; 3],
-    step: [i64; 3],
-    t_max: [f32; 3],
-    t_delta: [f32; 3],
+pub(super) struct Walker {
+    pub(super) cell: [i64; 3],
+    pub(super) step: [i64; 3],
+    pub(super) t_max: [f32; 3],
+    pub(super) t_delta: [f32; 3],
 }
 
 impl Walker {
     /// Starts the walk at distance `t` along `ray`.
-    fn at(ray: &WalkRay, t: f32, blocks: [usize; 3]) -> Walker {
+    pub(super) fn at(ray: &WalkRay, t: f32, blocks: [usize; 3]) -> Walker {
         let b = BLOCK as f32;
         let p = ray.ray.at(t);
         let mut w = Walker {

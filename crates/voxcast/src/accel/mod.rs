@@ -6,10 +6,12 @@
 //! integrators only the occupied stretches, on the same sample lattice, so skipping changes
 //! no pixel. [`ParcBoxes`] and [`DepthBounds`] are PARC's per-pixel first and last depths of
 //! the visible blocks (per frame). [`Pyramid`] and [`PyramidClass`] are the mean/min/max
-//! pyramids and their classification, for the lossy techniques of [DH92].
+//! pyramids and their classification, for the lossy techniques of [DH92]. [`ExtremeBounds`]
+//! lets MIP and MinIP pass over the blocks that cannot change a ray's pixel.
 
 mod cell_mask;
 mod dda;
+mod extremes;
 mod macrocell;
 mod occupancy;
 mod parc;
@@ -17,6 +19,7 @@ mod pyramid;
 
 pub use cell_mask::CellMask;
 pub use dda::SkipIntervals;
+pub use extremes::ExtremeBounds;
 pub use macrocell::{Macrocells, BLOCK, SUB};
 pub use occupancy::{Occupancy, Visibility};
 pub use parc::{DepthBounds, ParcBoxes};

@@ -375,3 +375,96 @@ fn dda_bounds_hold_every_stretch() {
         assert!(rays > 1000 && clipped > 0, "{rays} rays, {clipped} clipped");
     }
 }
+
+const MIP: &str = include_str!("../../../../bench/scenes/ml256-mip.json");
+
+/// MIP and MinIP pass over blocks by their thresholds: the images stay bit-identical to the
+/// ones without skipping, with fewer samples, for the bench scene as it is (256³, f32) and
+/// for other filters, a transfer function with flat ends (the ray stops at the top), and a
+/// volume with NaN voxels.
+#[test]
+fn projection_skipping_changes_no_pixel() {
+    let full = load(MIP);
+    let mut small = full.clone();
+    small.volume.size = Some([65; 3]);
+    let mut cases = vec![("ml256-mip", full.clone())];
+    let mut minip = full;
+    minip.render.mode = Mode::Minip;
+    cases.push(("ml256-minip", minip));
+    for interpolation in ["nearest", "catmull-rom", "tricubic"] {
+        let mut s = small.clone();
+        s.render.interpolation = serde_json::from_value(interpolation.into()).unwrap();
+        cases.push((interpolation, s.clone()));
+        s.render.mode = Mode::Minip;
+        cases.push((interpolation, s));
+    }
+    // Opacity and colour constant over each end of the range: the first and last quarters
+    // are one run each of the display table.
+    let mut flat = small.clone();
+    flat.transfer_function = serde_json::from_value(serde_json::json!({
+        "space": "normalized",
+        "opacity": [[0.25, 0.1], [0.75, 1.0]],
+        "color": [[0.25, [0.2, 0.1, 0.0]], [0.75, [1, 1, 1]]]
+    }))
+    .unwrap();
+    cases.push(("flat ends", flat.clone()));
+    flat.render.mode = Mode::Minip;
+    flat.render.jitter = true;
+    cases.push(("flat ends minip jitter", flat));
+    for (name, s) in cases {
+        let plain = render(&s, Acceleration::NONE);
+        let skipped = render(&s, ESS_ONLY);
+        assert!(
+            plain.image.pixels.iter().any(|p| p.w > 0.0),
+            "{name}: blank"
+        );
+        assert_eq!(plain.image, skipped.image, "{name}: skipping moved a pixel");
+        // Catmull-Rom's bounds are widened for its overshoot, past what most rays reach.
+        let fewer = !name.starts_with("catmull");
+        assert!(
+            skipped.samples < plain.samples || !fewer && skipped.samples == plain.samples,
+            "{name}: {} vs {} samples",
+            skipped.samples,
+            plain.samples
+        );
+        eprintln!(
+            "{name}: {:.1}% of the samples",
+            100.0 * skipped.samples as f64 / plain.samples as f64
+        );
+    }
+}
+
+/// NaN voxels are ignored by projections with and without skipping alike (a block holding
+/// one is bounded below by −∞), and a ray through NaN only shows nothing.
+#[test]
+fn projection_skipping_ignores_nan_voxels() {
+    use crate::volume::{Grid, Volume};
+    let n = 40usize;
+    let mut data = vec![0f32; n * n * n];
+    for (i, v) in data.iter_mut().enumerate() {
+        let (x, y, z) = (i % n, (i / n) % n, i / (n * n));
+        *v = ((x * 7 + y * 3 + z * 5) % 23) as f32;
+        if x < 12 || (z > 30 && y < 20) {
+            *v = f32::NAN;
+        }
+    }
+    let mut s = load(MIP);
+    s.image.width = 48;
+    s.image.height = 48;
+    for mode in [Mode::Mip, Mode::Minip] {
+        s.render.mode = mode;
+        let frame = |accel: Acceleration| {
+            let mut s = s.clone();
+            s.render.acceleration = accel;
+            let grid = Grid::new([n; 3], [1.0; 3], [0.0; 3]).unwrap();
+            let volume = Volume::from_vec(grid, data.clone()).unwrap();
+            Renderer::new(&s, Arc::new(volume), 2).unwrap().render(None)
+        };
+        let (plain, skipped) = (frame(Acceleration::NONE), frame(ESS_ONLY));
+        assert_eq!(plain.image, skipped.image, "{mode:?}");
+        // MIP skips; MinIP cannot pass over a block holding NaN (bounded below by −∞).
+        if mode == Mode::Mip {
+            assert!(skipped.samples < plain.samples, "{mode:?}");
+        }
+    }
+}

@@ -17,7 +17,7 @@ pub use packet::LANES;
 
 use glam::{Vec3A, Vec4};
 
-use crate::accel::CellMask;
+use crate::accel::{CellMask, ExtremeBounds};
 use crate::interval::{IndexRay, Interval, IntervalIterator};
 use crate::sample::Field;
 use crate::scene::{Compositing, Mode, Refinement};
@@ -153,6 +153,9 @@ pub struct Integrator<'a> {
     /// Sub-block visibility under `lut`: packets drop each step none of whose eight samples
     /// lies in a visible sub-block (lossless); `None` without empty-space skipping.
     pub cell_mask: Option<&'a CellMask>,
+    /// MIP / MinIP block thresholds under `display_lut`: projections pass over the blocks
+    /// that cannot change the pixel (lossless); `None` without empty-space skipping.
+    pub extremes: Option<&'a ExtremeBounds>,
 }
 
 /// A uniform number in [0, 1) from a ray's stream: splitmix64 of (seed, draw).
@@ -234,6 +237,8 @@ pub struct RayInput {
 #[derive(Default)]
 pub struct Scratch {
     intervals: Vec<Interval>,
+    /// The blocks a projection ray crosses: (stretch, block).
+    blocks: Vec<(Interval, u32)>,
 }
 
 impl Integrator<'_> {
@@ -258,7 +263,7 @@ impl Integrator<'_> {
                 _ => self.composite(field, intervals, input, &lattice, span, scratch, samples),
             },
             Mode::Mip | Mode::Minip | Mode::Average => {
-                self.project(field, intervals, input, &lattice, span, samples)
+                self.project(field, intervals, input, &lattice, span, scratch, samples)
             }
             Mode::Isosurface => self.isosurface(field, intervals, input, &lattice, span, samples),
         }
