@@ -385,8 +385,21 @@ impl GpuRenderer {
         let go = integ
             .gradient_opacity
             .map_or(0.0, |g| g.normalize * g.table().1);
-        let roulette = integ.roulette.unwrap_or((0.0, 1.0));
-        let blocks = cpu.skipping().map_or([1, 1, 1], |(_, o)| o.blocks);
+        let mut roulette = integ.roulette.unwrap_or((0.0, 1.0));
+        let mut blocks = cpu.skipping().map_or([1, 1, 1], |(_, o)| o.blocks);
+        if let Some(e) = integ.extremes {
+            // Projections: their walk's blocks, and (in roulette's place) the extreme at
+            // which a ray stops and the walked block's edge.
+            blocks = e.blocks;
+            roulette = (
+                if integ.mode == Mode::Mip {
+                    e.top
+                } else {
+                    e.bottom
+                },
+                e.edge(),
+            );
+        }
         let r = &cpu.scene().render;
         Params {
             eye: v4(cam.eye - lo, cam.half_height as f32),
@@ -562,7 +575,7 @@ fn shader_config(cpu: &Renderer, plan: &BrickPlan, texel: TexelFormat) -> Shader
         // Bricked isosurfaces walk every sample: a crossing's refinement then never reaches
         // back further than one step, which the bricks' overlap covers.
         skipping: r.acceleration.ess
-            && cpu.skipping().is_some()
+            && (cpu.skipping().is_some() || integ.extremes.is_some())
             && !(plan.is_bricked() && r.mode == Mode::Isosurface),
         roulette: composite && integ.roulette.is_some(),
         jitter: r.jitter,
@@ -597,8 +610,18 @@ fn table_entries(cpu: &Renderer) -> Vec<[f32; 4]> {
     t
 }
 
-/// Occupancy flags with proximity distances, one word per macrocell (flag | distance << 8).
+/// Occupancy flags with proximity distances, one word per macrocell (flag | distance << 8);
+/// for MIP / MinIP, each walked block's threshold (`ExtremeBounds`), as f32 bits.
 fn occupancy_words(cpu: &Renderer) -> Vec<u32> {
+    let integ = cpu.integrator();
+    if let Some(e) = integ.extremes {
+        let t = if integ.mode == Mode::Mip {
+            &e.above
+        } else {
+            &e.below
+        };
+        return t.iter().map(|v| v.to_bits()).collect();
+    }
     match cpu.skipping() {
         Some((_, o)) => {
             let [bx, by, bz] = o.blocks;

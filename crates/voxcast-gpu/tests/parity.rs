@@ -413,3 +413,38 @@ fn a_new_transfer_function_uploads_tables_and_occupancy_only() {
     // The occupancy followed the edit: skipping still samples what the new TF shows.
     assert_ne!(after.samples, before.samples);
 }
+
+#[test]
+fn projection_skipping_changes_no_pixel_on_the_gpu() {
+    let Some(ctx) = context(None) else { return };
+    let path = scenes_dir().join("ml256-mip.json");
+    let mut scene = Scene::load(&path).expect("mip scene");
+    small(&mut scene, 96);
+    scene.volume.size = Some([97; 3]);
+    let volume = Arc::new(scene.load_volume(&read_file).expect("volume"));
+    for mode in [Mode::Mip, Mode::Minip] {
+        let render = |accel: Acceleration| {
+            let mut s = scene.clone();
+            s.render.mode = mode;
+            s.render.acceleration = accel;
+            let mut gpu = GpuRenderer::new(ctx.clone(), &s, volume.clone()).expect("gpu");
+            gpu.render().expect("frame")
+        };
+        let plain = render(Acceleration::NONE);
+        let skipping = render(Acceleration::DEFAULT);
+        assert_eq!(
+            skipping.image, plain.image,
+            "{mode:?}: skipping moved a pixel on the GPU"
+        );
+        assert!(
+            skipping.samples < plain.samples,
+            "{mode:?}: skipping took {} samples of {}",
+            skipping.samples,
+            plain.samples
+        );
+        eprintln!(
+            "{mode:?}: {} of {} samples",
+            skipping.samples, plain.samples
+        );
+    }
+}

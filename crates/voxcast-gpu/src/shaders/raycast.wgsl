@@ -250,6 +250,96 @@ fn project_interval(t0: f32, t1: f32) {
     }
 }
 
+// MIP / MinIP skipping (projection.rs, accel/extremes.rs): occupancy holds each walked
+// block's threshold (f32 bits; P.blocks its grid, P.roulette.y its edge in cells) and
+// P.roulette.x the extreme at which the ray stops. Larger keys first: MinIP's negated.
+fn extreme_key(c: vec3i) -> f32 {
+    let v = bitcast<f32>(occupancy[u32(c.x) + P.blocks.x * (u32(c.y) + P.blocks.y * u32(c.z))]);
+    return select(-v, v, MODE == 1u);
+}
+
+fn ray_extreme() -> f32 {
+    return select(-aux.y, aux.x, MODE == 1u);
+}
+
+// A block's stretch widened by a quarter step either way (rounding at its faces).
+fn project_block(t0: f32, t1: f32) {
+    let m = 0.25 * P.right.w;
+    project_interval(max(t0 - m, 0.0), min(t1 + m, ray.length));
+}
+
+fn extreme_walker_at(t: f32) -> Walker {
+    let edge = P.roulette.y;
+    let p = at(ray, t);
+    var w: Walker;
+    w.cell = clamp(vec3i(floor(p / edge)), vec3i(0), vec3i(P.blocks.xyz) - 1);
+    for (var a = 0; a < 3; a++) {
+        let d = ray.direction[a];
+        w.step[a] = 0;
+        w.t_delta[a] = BIG;
+        w.t_max[a] = BIG;
+        if d > 0.0 {
+            w.step[a] = 1;
+            w.t_delta[a] = edge / d;
+            w.t_max[a] = t + (f32(w.cell[a] + 1) * edge - p[a]) / d;
+        } else if d < 0.0 {
+            w.step[a] = -1;
+            w.t_delta[a] = -edge / d;
+            w.t_max[a] = t + (f32(w.cell[a]) * edge - p[a]) / d;
+        }
+    }
+    return w;
+}
+
+// The walk's next block: (its exit, axis, whether it is the last one within hi).
+fn extreme_next(w: Walker, hi: f32) -> vec3f {
+    var axis = 2;
+    if w.t_max.x <= w.t_max.y && w.t_max.x <= w.t_max.z {
+        axis = 0;
+    } else if w.t_max.y <= w.t_max.z {
+        axis = 1;
+    }
+    let next = w.cell[axis] + w.step[axis];
+    let last = w.t_max[axis] >= hi || next < 0 || next >= i32(P.blocks[axis]);
+    return vec3f(select(w.t_max[axis], hi, last), f32(axis), select(0.0, 1.0, last));
+}
+
+// The blocks between lo and hi: the most promising one first, then the others in order,
+// passing over those at their threshold; done once the extreme reaches the stop value.
+fn project_skipping(lo: f32, hi: f32) {
+    var w = extreme_walker_at(lo);
+    var t = lo;
+    var best = vec3f(-BIG, 0.0, 0.0); // key, t0, t1
+    loop {
+        let n = extreme_next(w, hi);
+        let key = extreme_key(w.cell);
+        if key > best.x {
+            best = vec3f(key, t, n.x);
+        }
+        if n.z != 0.0 { break; }
+        let axis = i32(n.y);
+        w.cell[axis] += w.step[axis];
+        t = n.x;
+        w.t_max[axis] += w.t_delta[axis];
+    }
+    project_block(best.y, best.z);
+    let stop = select(-P.roulette.x, P.roulette.x, MODE == 1u);
+    w = extreme_walker_at(lo);
+    t = lo;
+    loop {
+        let n = extreme_next(w, hi);
+        let seen = aux.w > 0.0;
+        if t != best.y && !(seen && ray_extreme() >= extreme_key(w.cell)) {
+            project_block(t, n.x);
+        }
+        if (aux.w > 0.0 && ray_extreme() >= stop) || n.z != 0.0 { break; }
+        let axis = i32(n.y);
+        w.cell[axis] += w.step[axis];
+        t = n.x;
+        w.t_max[axis] += w.t_delta[axis];
+    }
+}
+
 // ---------------------------------------------------------------- isosurface (isosurface.rs)
 
 fn refine(a_in: vec2f, b_in: vec2f) -> f32 {
@@ -522,7 +612,9 @@ fn main(@builtin(global_invocation_id) gid: vec3u, @builtin(workgroup_id) wid: v
             // The entry point itself brackets the first sample.
             aux = vec4f(aux.xy, 0.0, value(at(ray, 0.0)));
         }
-        if MODE == 1u || MODE == 2u || MODE == 3u {
+        if (MODE == 1u || MODE == 2u) && SKIPPING {
+            project_skipping(max(span.x, 0.0), min(span.y, ray.length));
+        } else if MODE == 1u || MODE == 2u || MODE == 3u {
             project_interval(0.0, ray.length);
         } else if MODE == 0u && BACK_TO_FRONT {
             composite_backward();

@@ -84,6 +84,12 @@ impl ExtremeBounds {
         }
     }
 
+    /// Edge of a walked block in cells (4 for sub-blocks, 8 for blocks): what a GPU walk of
+    /// `blocks` steps by.
+    pub fn edge(&self) -> f32 {
+        super::BLOCK as f32 / self.scale
+    }
+
     /// Bytes held.
     pub fn bytes(&self) -> usize {
         (self.above.len() + self.below.len()) * 4
