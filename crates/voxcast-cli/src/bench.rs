@@ -57,6 +57,13 @@ struct Report {
     samples_per_frame: u64,
     msamples_per_s: f64,
     backend: String,
+    /// The CPU's model name (CPUID brand string on x86-64, /proc/cpuinfo elsewhere).
+    cpu_model: String,
+    /// The SIMD extensions detected at run time (`voxcast::render::cpu_features`).
+    cpu_features: Vec<&'static str>,
+    /// The CPU inner loop the frames ran (`scalar`, `runs-avx2`, `packets-avx2`); for the
+    /// GPU backend, the one its CPU side would run.
+    kernel: &'static str,
     volume_bytes: usize,
     extra_bytes: usize,
     /// Bytes per structure beyond the volume (`Renderer::memory`).
@@ -146,6 +153,9 @@ pub fn run(args: Args) -> Result<()> {
         samples_per_frame: last.samples,
         msamples_per_s: msamples,
         backend: renderer.describe(),
+        cpu_model: cpu_model(),
+        cpu_features: voxcast::render::cpu_features(),
+        kernel: renderer.engine().kernel().name(),
         volume_bytes: renderer.engine().volume().bytes(),
         extra_bytes: renderer.extra_bytes(),
         memory: renderer.memory().into_iter().collect(),
@@ -175,6 +185,12 @@ pub fn run(args: Args) -> Result<()> {
         .map(|(name, bytes)| format!("{name}={bytes}"))
         .collect();
     println!(
+        "cpu={:?} features={} kernel={}",
+        report.cpu_model,
+        report.cpu_features.join(","),
+        report.kernel
+    );
+    println!(
         "memory_bytes volume={} {}{}",
         report.volume_bytes,
         memory.join(" "),
@@ -185,4 +201,49 @@ pub fn run(args: Args) -> Result<()> {
         report.min_ms, args.frames
     );
     Ok(())
+}
+
+/// The CPU's model name: the CPUID brand string on x86-64, else /proc/cpuinfo's `model name`
+/// (or `Hardware` / `CPU part` lines on ARM), else `unknown`.
+fn cpu_model() -> String {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::__cpuid;
+        // Leaf 0x8000_0000 says which extended leaves are there before 0x8000_0002..4 (the
+        // brand string) are read.
+        let brand = {
+            if __cpuid(0x8000_0000).eax >= 0x8000_0004 {
+                let mut bytes = Vec::with_capacity(48);
+                for leaf in 0x8000_0002u32..=0x8000_0004 {
+                    let r = __cpuid(leaf);
+                    for word in [r.eax, r.ebx, r.ecx, r.edx] {
+                        bytes.extend_from_slice(&word.to_le_bytes());
+                    }
+                }
+                Some(bytes)
+            } else {
+                None
+            }
+        };
+        if let Some(bytes) = brand {
+            let text = String::from_utf8_lossy(&bytes);
+            let text = text.trim_matches(|c: char| c == '\0' || c.is_whitespace());
+            if !text.is_empty() {
+                return text.to_string();
+            }
+        }
+    }
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|info| {
+            ["model name", "Hardware", "CPU part"]
+                .iter()
+                .find_map(|key| {
+                    info.lines()
+                        .find(|l| l.starts_with(key))
+                        .and_then(|l| l.split_once(':'))
+                        .map(|(_, v)| v.trim().to_string())
+                })
+        })
+        .unwrap_or_else(|| "unknown".to_string())
 }

@@ -150,6 +150,24 @@ fn bench_prints_its_machine_readable_line() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["frames"], 3);
     assert!(report["samples_per_frame"].as_u64().unwrap() > 0);
+    // The machine and the code the figures came from.
+    assert!(!report["cpu_model"].as_str().unwrap().is_empty());
+    let features: Vec<&str> = report["cpu_features"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    if cfg!(target_arch = "x86_64") {
+        assert!(features.contains(&"sse2"), "{features:?}");
+    }
+    // Isosurfaces run the one-sample loop on every CPU.
+    assert_eq!(report["kernel"], "scalar");
+    assert!(
+        stdout.contains("kernel=scalar")
+            && stdout.contains(&format!("features={}", features.join(","))),
+        "{stdout}"
+    );
 }
 
 #[test]

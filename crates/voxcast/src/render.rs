@@ -722,8 +722,11 @@ fn jitter(seed: u64, x: u32, y: u32) -> f32 {
     (z >> 40) as f32 / (1u64 << 24) as f32
 }
 
+mod kernel;
 mod rays;
 mod tiles;
+
+pub use kernel::{cpu_features, Kernel};
 
 use rays::PixelRays;
 

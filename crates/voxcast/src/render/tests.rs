@@ -737,3 +737,50 @@ fn packets_render_what_the_one_ray_loop_renders_bit_for_bit() {
         eprintln!("no AVX2 here (or VOXCAST_SIMD=off): packets are not used");
     }
 }
+
+/// The kernel a renderer reports is the one its frames run: packets for the plain
+/// composite scene where AVX2 is on, the one-sample loop for MIP and without AVX2.
+#[test]
+fn the_reported_kernel_follows_the_scene_and_the_cpu() {
+    use crate::render::Kernel;
+    let mut s = crate::Scene::from_json(
+        include_str!("../../../../bench/scenes/ml256-composite.json"),
+        std::path::Path::new("t.json"),
+    )
+    .unwrap();
+    s.volume.size = Some([17; 3]);
+    let kernel = |s: &crate::Scene| {
+        let volume = s.load_volume(&|_| unreachable!()).unwrap();
+        Renderer::new(s, std::sync::Arc::new(volume), 1)
+            .unwrap()
+            .kernel()
+    };
+    let vector = crate::sample::simd_enabled();
+    let want = if vector {
+        Kernel::PacketsAvx2
+    } else {
+        Kernel::Scalar
+    };
+    assert_eq!(kernel(&s), want);
+    s.render.classification = crate::transfer::Classification::Preintegrated;
+    assert_eq!(kernel(&s), Kernel::Scalar);
+    s.render.classification = crate::transfer::Classification::Post;
+    s.render.shading.enabled = true;
+    s.render.shading.shininess = 10.5;
+    let want = if vector {
+        Kernel::RunsAvx2
+    } else {
+        Kernel::Scalar
+    };
+    assert_eq!(
+        kernel(&s),
+        want,
+        "a fractional exponent: no packets, but the runs"
+    );
+    s.render.mode = crate::scene::Mode::Mip;
+    assert_eq!(kernel(&s), Kernel::Scalar);
+    let features = crate::render::cpu_features();
+    if vector {
+        assert!(features.contains(&"avx2"), "{features:?}");
+    }
+}
