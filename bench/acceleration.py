@@ -242,6 +242,12 @@ techniques are lossy: all opt-in.
   bench scenes), the DDA only finds each ray's first and last occupied block, and a bit map of
   the visible sub-blocks (the cell mask, 1 bit per 64 cells) drops every step at which none of
   the eight rays' samples is visible; one ray at a time, the DDA hands out the stretches.
+  For MIP and MinIP, `ess` skips by value instead of opacity (CPU backend): per 4³ sub-block, the
+  running maximum (minimum) past which none of its values can change the table entry shown
+  (`accel/extremes.rs`: exact thresholds under the display table's runs of equal entries); each
+  ray samples its most promising sub-block first, then the others in order, passing over those
+  at their threshold, and stops once its extreme is in the table's last (first) run. Lossless:
+  bit-identical to `--accel none`.
 - `proximity`: proximity clouds [CS94]: a Chebyshev distance map over the macrocells lets the DDA
   jump the whole empty cube around a block.
 - `parc`: PARC [SA95]: per frame, the surface blocks (visible blocks with an empty face neighbour)
