@@ -512,8 +512,19 @@ fn ct_projection_skipping_changes_no_pixel() {
         voxcast::Scene::from_json(text, std::path::Path::new("ct-chest-bone.json")).unwrap();
     scene.image.width = 96;
     scene.image.height = 96;
+    // MinIP under the bone transfer function would show air, which it makes transparent: it
+    // gets the MIP scene's grey ramp (opaque everywhere) instead.
+    let ramp = voxcast::Scene::from_json(
+        include_str!("../../../bench/scenes/ml256-mip.json"),
+        std::path::Path::new("ml256-mip.json"),
+    )
+    .unwrap()
+    .transfer_function;
     for mode in [voxcast::scene::Mode::Mip, voxcast::scene::Mode::Minip] {
         scene.render.mode = mode;
+        if mode == voxcast::scene::Mode::Minip {
+            scene.transfer_function = ramp.clone();
+        }
         let frame = |ess: bool| {
             let mut s = scene.clone();
             s.render.acceleration.ess = ess;
@@ -523,7 +534,10 @@ fn ct_projection_skipping_changes_no_pixel() {
         };
         let (plain, skipped) = (frame(false), frame(true));
         assert!(plain.image.pixels.iter().any(|p| p.w > 0.0), "{mode:?}");
-        assert_eq!(plain.image, skipped.image, "{mode:?}: skipping moved a pixel");
+        assert_eq!(
+            plain.image, skipped.image,
+            "{mode:?}: skipping moved a pixel"
+        );
         eprintln!(
             "{mode:?}: {:.1}% of the samples",
             100.0 * skipped.samples as f64 / plain.samples as f64
