@@ -6,6 +6,7 @@
 //! [`interval`] hands out. [`scene`] is the one serializable value that describes a rendering.
 
 pub mod accel;
+pub mod brick;
 pub mod camera;
 pub mod error;
 pub mod histogram;

@@ -93,6 +93,8 @@ pub struct Renderer {
     /// Trace eight rays at once where the integrator can (see [`Renderer::set_packets`]).
     packets: bool,
     pool: rayon::ThreadPool,
+    /// The brick cache, for a renderer whose voxels are read on demand (`render/bricked.rs`).
+    bricks: Option<bricked::Bricks>,
 }
 
 impl Renderer {
@@ -147,6 +149,7 @@ impl Renderer {
             pyramid: None,
             packets: packets_enabled(),
             pool,
+            bricks: None,
         };
         renderer.skipping = renderer.build_skipping();
         if scene.render.acceleration.parc {
@@ -163,7 +166,8 @@ impl Renderer {
     /// (the only integrator that uses them).
     fn build_pyramid(&self) -> Option<(Pyramid, PyramidClass)> {
         let r = &self.scene.render;
-        if !r.acceleration.lossy()
+        if self.bricks.is_some()
+            || !r.acceleration.lossy()
             || r.mode != Mode::Composite
             || r.compositing != crate::scene::Compositing::FrontToBack
         {
@@ -182,7 +186,8 @@ impl Renderer {
     fn build_skipping(&self) -> Option<(Macrocells, Occupancy)> {
         let r = &self.scene.render;
         let wanted = r.acceleration.ess || r.acceleration.parc;
-        if !wanted || !matches!(r.mode, Mode::Composite | Mode::Isosurface) {
+        if !wanted || self.bricks.is_some() || !matches!(r.mode, Mode::Composite | Mode::Isosurface)
+        {
             return None;
         }
         let dims = self.volume.grid().dims;
@@ -329,6 +334,13 @@ impl Renderer {
             || o.acceleration != n.acceleration;
         let classification =
             o.step != n.step || o.classification != n.classification || o.iso_value != n.iso_value;
+        if o.interpolation != n.interpolation && self.bricks.is_some() {
+            self.scene = old;
+            return Err(Error::invalid(
+                "render.interpolation",
+                "a bricked renderer's filter is its brick cache's",
+            ));
+        }
         if o.interpolation != n.interpolation {
             let dims = self.volume.grid().dims;
             self.coefficients = (n.interpolation == Interpolation::Tricubic).then(|| {
@@ -360,7 +372,9 @@ impl Renderer {
     /// Will frames trace eight rays at once? (Packets are on, the CPU has AVX2, and the
     /// scene is one the packet integrator covers: see `Integrator::packets`.)
     pub fn packets_active(&self) -> bool {
-        self.packets && with_field!(self, |field| self.integrator().packets(field))
+        self.bricks.is_none()
+            && self.packets
+            && with_field!(self, |field| self.integrator().packets(field))
     }
 
     /// Bytes held beyond the volume itself: the sum of [`Renderer::memory`].
@@ -472,6 +486,9 @@ impl Renderer {
         if cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
             return None;
         }
+        if self.bricks.is_some() {
+            return self.render_bricked_or_blank(progress, cancel);
+        }
         let bounds = self.depth_bounds();
         let bounds = bounds.as_ref();
         match &self.skipping {
@@ -495,8 +512,11 @@ impl Renderer {
     }
 
     /// The distance along pixel (x, y)'s ray, from the eye, of the first crossing of the iso
-    /// value (isosurface scenes), or `None`.
+    /// value (isosurface scenes), or `None` (always, for a bricked renderer).
     pub fn first_hit(&self, x: u32, y: u32) -> Option<f64> {
+        if self.bricks.is_some() {
+            return None;
+        }
         let (input, t0) = PixelRays::new(self).input(x, y)?;
         let hit = with_field!(self, |field| self
             .integrator()
@@ -686,6 +706,7 @@ fn jitter(seed: u64, x: u32, y: u32) -> f32 {
     (z >> 40) as f32 / (1u64 << 24) as f32
 }
 
+mod bricked;
 mod rays;
 mod tiles;
 

@@ -409,6 +409,43 @@ impl Volume {
         })
     }
 
+    /// The geometry and value range of a volume whose voxels stay elsewhere (bricks read on
+    /// demand, `crate::brick`): `data()` is empty, of the stored type.
+    pub fn without_voxels(grid: Grid, voxel_type: VoxelType, range: ValueRange) -> Result<Volume> {
+        // Every check but the in-memory voxel limit, which bricked volumes exist to pass.
+        let mut probe = grid.clone();
+        probe.dims = [2, 2, 2];
+        probe.validate()?;
+        if grid.dims.iter().any(|&n| n == 0) {
+            return Err(Error::invalid(
+                "volume.dims",
+                format!("{:?} has an empty axis", grid.dims),
+            ));
+        }
+        if !(range.min <= range.max) {
+            return Err(Error::invalid(
+                "volume",
+                "no finite voxel value (all NaN or infinite)",
+            ));
+        }
+        let data = match voxel_type {
+            VoxelType::U8 => VoxelData::U8(Voxels::from_vec(Vec::new())),
+            VoxelType::I8 => VoxelData::I8(Voxels::from_vec(Vec::new())),
+            VoxelType::U16 => VoxelData::U16(Voxels::from_vec(Vec::new())),
+            VoxelType::I16 => VoxelData::I16(Voxels::from_vec(Vec::new())),
+            VoxelType::U32 => VoxelData::U32(Voxels::from_vec(Vec::new())),
+            VoxelType::I32 => VoxelData::I32(Voxels::from_vec(Vec::new())),
+            VoxelType::F32 => VoxelData::F32(Voxels::from_vec(Vec::new())),
+            VoxelType::F64 => VoxelData::F64(Voxels::from_vec(Vec::new())),
+        };
+        Ok(Volume {
+            grid,
+            data,
+            range,
+            non_finite: 0,
+        })
+    }
+
     /// Builds a volume from a vector of voxels, x fastest.
     pub fn from_vec<T: Voxel>(grid: Grid, v: Vec<T>) -> Result<Volume>
     where

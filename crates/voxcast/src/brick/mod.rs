@@ -1,0 +1,19 @@
+//! Bricked volumes: data beyond memory. A level's voxels are cut into bricks of B³ owned
+//! cells with an apron of ghost voxels ([`BrickLayout`]), read on demand from a
+//! [`BrickSource`] (a store level, or an in-memory volume) into a [`BrickCache`] held to a
+//! hard byte budget, and sampled through a [`BrickedField`]: a [`crate::sample::Field`] over
+//! the frame's resident bricks that reconstructs every sample from the brick owning its cell,
+//! bit for bit as the in-memory field does (see `field.rs` for the arithmetic).
+
+mod cache;
+mod field;
+mod layout;
+mod source;
+
+pub use cache::{BrickCache, CacheStats, Snapshot};
+pub use field::BrickedField;
+pub use layout::{BrickLayout, PREFILTER_MARGIN};
+pub use source::{BrickSource, VolumeSource};
+
+#[cfg(test)]
+mod tests;
