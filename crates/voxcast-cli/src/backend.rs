@@ -53,7 +53,13 @@ impl AnyRenderer {
     /// Renders one frame (`progress` is called on the CPU path only).
     pub fn render(&mut self, progress: Option<voxcast::render::Progress>) -> Result<Frame> {
         match self {
-            AnyRenderer::Cpu(r) => Ok(r.render(progress)),
+            AnyRenderer::Cpu(r) => {
+                let frame = r.render(progress);
+                match r.brick_failure() {
+                    Some(e) => anyhow::bail!(e),
+                    None => Ok(frame),
+                }
+            }
             AnyRenderer::Gpu(r) => Ok(r.render()?),
         }
     }

@@ -37,6 +37,8 @@ pub struct Args {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub overrides: Overrides,
+    #[command(flatten)]
+    pub bricks: crate::bricked::BrickArgs,
 }
 
 #[derive(Serialize)]
@@ -66,6 +68,23 @@ struct Report {
     acceleration: Vec<&'static str>,
     occupancy_fill: Option<f64>,
     effective_scene: serde_json::Value,
+    /// Peak resident set size of the process (getrusage), bytes.
+    peak_rss_bytes: u64,
+    /// The brick cache after the frames, for a store rendered from bricks.
+    bricks: Option<BrickReport>,
+}
+
+/// What a bricked render's cache did.
+#[derive(Serialize)]
+struct BrickReport {
+    budget_bytes: u64,
+    brick_size: usize,
+    bricks: usize,
+    reads: u64,
+    evictions: u64,
+    resident: usize,
+    charged_bytes: u64,
+    peak_charged_bytes: u64,
 }
 
 /// The median of sorted, non-empty `v`.
@@ -81,10 +100,21 @@ fn median_of(v: &[f64]) -> f64 {
 pub fn run(args: Args) -> Result<()> {
     anyhow::ensure!(args.frames >= 1, "--frames must be at least 1");
     let t0 = Instant::now();
-    let opened = crate::input::open(args.scene.as_deref(), args.demo, &args.overrides)?;
-    let (scene, volume) = (opened.scene, opened.volume);
-    let load_ms = opened.load.as_secs_f64() * 1e3;
-    let mut renderer = AnyRenderer::open(&scene, volume, args.threads)?;
+    let path = args.scene.as_deref();
+    let (scene, mut renderer, load_ms) =
+        match crate::bricked::open(path, &args.bricks, &args.overrides, args.threads)? {
+            Some(b) => (
+                b.scene,
+                AnyRenderer::Cpu(b.renderer),
+                b.load.as_secs_f64() * 1e3,
+            ),
+            None => {
+                let opened = crate::input::open(path, args.demo, &args.overrides)?;
+                let load_ms = opened.load.as_secs_f64() * 1e3;
+                let r = AnyRenderer::open(&opened.scene, opened.volume, args.threads)?;
+                (opened.scene, r, load_ms)
+            }
+        };
     let prepare_ms = t0.elapsed().as_secs_f64() * 1e3 - load_ms;
     let first = renderer.render(None)?;
     let first_image_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -153,6 +183,20 @@ pub fn run(args: Args) -> Result<()> {
         acceleration: scene.render.acceleration.names(),
         occupancy_fill: renderer.engine().occupancy_fill(),
         effective_scene: serde_json::to_value(&scene)?,
+        peak_rss_bytes: crate::bricked::peak_rss(),
+        bricks: renderer.engine().brick_cache().map(|c| {
+            let st = c.stats();
+            BrickReport {
+                budget_bytes: c.budget(),
+                brick_size: c.layout().size,
+                bricks: c.layout().count(),
+                reads: st.reads,
+                evictions: st.evictions,
+                resident: st.resident,
+                charged_bytes: st.bytes,
+                peak_charged_bytes: st.peak_bytes,
+            }
+        }),
     };
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
@@ -175,11 +219,18 @@ pub fn run(args: Args) -> Result<()> {
         .map(|(name, bytes)| format!("{name}={bytes}"))
         .collect();
     println!(
-        "memory_bytes volume={} {}{}",
+        "memory_bytes volume={} {}{} peak_rss={}",
         report.volume_bytes,
         memory.join(" "),
-        parc_ms.map_or(String::new(), |ms| format!(" parc_ms={ms:.2}"))
+        parc_ms.map_or(String::new(), |ms| format!(" parc_ms={ms:.2}")),
+        report.peak_rss_bytes
     );
+    if let Some(b) = &report.bricks {
+        println!(
+            "bricks budget={} size={} count={} reads={} evictions={} resident={} charged={} peak_charged={}",
+            b.budget_bytes, b.brick_size, b.bricks, b.reads, b.evictions, b.resident, b.charged_bytes, b.peak_charged_bytes
+        );
+    }
     println!(
         "voxcast median_ms={median:.1} min_ms={:.1} frames={} Msamples_per_s={msamples:.1}",
         report.min_ms, args.frames

@@ -2,6 +2,7 @@
 
 mod backend;
 mod bench;
+mod bricked;
 mod convert;
 mod generate;
 mod info;

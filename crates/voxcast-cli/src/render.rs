@@ -29,20 +29,33 @@ pub struct Args {
     pub save_scene: Option<PathBuf>,
     #[command(flatten)]
     pub overrides: Overrides,
+    #[command(flatten)]
+    pub bricks: crate::bricked::BrickArgs,
 }
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
     let start = Instant::now();
-    let opened = crate::input::open(args.scene.as_deref(), args.demo, &args.overrides)?;
-    let (scene, volume) = (opened.scene, opened.volume);
     let output = args
         .output
+        .clone()
         .unwrap_or_else(|| crate::input::default_output(args.scene.as_deref()));
-    if opened.kind == crate::input::Kind::Volume && crate::slice::is_single_slice(&volume) {
-        return crate::slice::write(&volume, &output);
-    }
-    let mut renderer = AnyRenderer::open(&scene, volume, args.threads)?;
+    let path = args.scene.as_deref();
+    let (scene, mut renderer) =
+        match crate::bricked::open(path, &args.bricks, &args.overrides, args.threads)? {
+            Some(b) => (b.scene, AnyRenderer::Cpu(b.renderer)),
+            None => {
+                let opened = crate::input::open(path, args.demo, &args.overrides)?;
+                let (scene, volume) = (opened.scene, opened.volume);
+                if opened.kind == crate::input::Kind::Volume
+                    && crate::slice::is_single_slice(&volume)
+                {
+                    return crate::slice::write(&volume, &output);
+                }
+                let renderer = AnyRenderer::open(&scene, volume, args.threads)?;
+                (scene, renderer)
+            }
+        };
     let bar = TileProgress::new("rendering");
     let frame = renderer.render(Some(&|done, total| bar.update(done, total)))?;
     bar.finish();

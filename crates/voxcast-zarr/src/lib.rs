@@ -10,6 +10,7 @@
 //! the per-brick min/max of each level so that empty bricks are known without decoding.
 //! See `docs/formats.md` (OME-Zarr) for the conventions.
 
+mod bricks;
 mod downsample;
 mod ingest;
 pub mod metadata;
@@ -20,6 +21,7 @@ mod store;
 mod summary;
 mod write;
 
+pub use bricks::LevelSource;
 pub use downsample::{downsample, Reduction};
 pub use ingest::{write_volume, Written};
 pub use read::StoreVoxel;

@@ -7,11 +7,13 @@
 
 mod cache;
 mod field;
+mod intervals;
 mod layout;
 mod source;
 
 pub use cache::{BrickCache, CacheStats, Snapshot};
 pub use field::BrickedField;
+pub use intervals::BrickIntervals;
 pub use layout::{BrickLayout, PREFILTER_MARGIN};
 pub use source::{BrickSource, VolumeSource};
 

@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex};
 use glam::Vec3A;
 
 use super::{place_camera, tables, Frame, Progress, Renderer};
-use crate::brick::{BrickCache, BrickedField};
+use crate::brick::{BrickCache, BrickIntervals, BrickedField};
 use crate::error::{Error, Result};
 use crate::interval::WholeRay;
 use crate::sample::{BSplineKernel, CatmullRomKernel, Cubic, Interpolation, Nearest, Trilinear};
@@ -160,6 +160,9 @@ impl Renderer {
         let layout = cache.layout();
         let filter = cache.filter();
         let skip = self.empty_bricks(cache);
+        // Stretches through empty bricks are skipped whole, unless Russian roulette is on
+        // (its draws are per sample taken, so skipping would change which rays survive).
+        let skipping = skip.iter().any(|&s| s) && !self.scene.render.acceleration.rr;
         let constants: Vec<f32> = cache
             .bounds()
             .iter()
@@ -175,7 +178,12 @@ impl Renderer {
                 let field = BrickedField::new(
                     layout, &snapshot, &fields, &constants, &touched, &missed, filter,
                 );
-                self.render_with(&field, &WholeRay, None, progress, cancel)
+                if skipping {
+                    let intervals = BrickIntervals::new(layout, &skip, self.integrator().step);
+                    self.render_with(&field, &intervals, None, progress, cancel)
+                } else {
+                    self.render_with(&field, &WholeRay, None, progress, cancel)
+                }
             });
             let Some(frame) = frame else {
                 return Ok(None);
