@@ -2,6 +2,7 @@
 
 mod backend;
 mod bench;
+mod bricked;
 mod clip_flags;
 mod convert;
 mod generate;

@@ -64,7 +64,14 @@ impl AnyRenderer {
     /// Renders one frame (`progress` is called on the CPU path only).
     pub fn render(&mut self, progress: Option<Progress>) -> Result<Frame> {
         match self {
-            AnyRenderer::Cpu(r) => Ok(r.render(progress)),
+            AnyRenderer::Cpu(r) => {
+                let frame = r.render(progress);
+                // A bricked renderer returns a blank frame and says why here.
+                match r.brick_failure() {
+                    Some(e) => Err(GpuError::Frame(e)),
+                    None => Ok(frame),
+                }
+            }
             AnyRenderer::Gpu(r) => r.render(),
         }
     }

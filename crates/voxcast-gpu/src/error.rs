@@ -25,6 +25,10 @@ pub enum GpuError {
         /// What wgpu said.
         message: String,
     },
+    /// A CPU frame of [`crate::AnyRenderer`] could not be made (a bricked volume's budget, an
+    /// unreadable brick): the engine's message.
+    #[error("{0}")]
+    Frame(String),
     /// The scene could not be resolved (the engine's own error).
     #[error(transparent)]
     Scene(#[from] voxcast::Error),

@@ -96,6 +96,8 @@ pub struct Renderer {
     /// Trace eight rays at once where the integrator can (see [`Renderer::set_packets`]).
     packets: bool,
     pool: rayon::ThreadPool,
+    /// The brick cache, for a renderer whose voxels are read on demand (`render/bricked.rs`).
+    bricks: Option<bricked::Bricks>,
 }
 
 impl Renderer {
@@ -151,6 +153,7 @@ impl Renderer {
             extremes: None,
             packets: packets_enabled(),
             pool,
+            bricks: None,
         };
         renderer.skipping = renderer.build_skipping();
         if scene.render.acceleration.parc {
@@ -168,7 +171,8 @@ impl Renderer {
     /// (the only integrator that uses them).
     fn build_pyramid(&self) -> Option<(Pyramid, PyramidClass)> {
         let r = &self.scene.render;
-        if !r.acceleration.lossy()
+        if self.bricks.is_some()
+            || !r.acceleration.lossy()
             || r.mode != Mode::Composite
             || r.compositing != crate::scene::Compositing::FrontToBack
         {
@@ -187,7 +191,8 @@ impl Renderer {
     fn build_skipping(&self) -> Option<(Macrocells, Occupancy)> {
         let r = &self.scene.render;
         let wanted = r.acceleration.ess || r.acceleration.parc;
-        if !wanted || !matches!(r.mode, Mode::Composite | Mode::Isosurface) {
+        if !wanted || self.bricks.is_some() || !matches!(r.mode, Mode::Composite | Mode::Isosurface)
+        {
             return None;
         }
         let cells = self.macrocells();
@@ -199,7 +204,11 @@ impl Renderer {
     /// skipping in one of those modes.
     fn build_extremes(&self) -> Option<(Macrocells, ExtremeBounds)> {
         let r = &self.scene.render;
-        if !r.acceleration.ess || !matches!(r.mode, Mode::Mip | Mode::Minip) {
+        // A bricked renderer holds no voxels to bound (its bricks are read on demand).
+        if !r.acceleration.ess
+            || !matches!(r.mode, Mode::Mip | Mode::Minip)
+            || self.bricks.is_some()
+        {
             return None;
         }
         let cells = self.macrocells();
@@ -356,6 +365,13 @@ impl Renderer {
             || o.acceleration != n.acceleration;
         let classification =
             o.step != n.step || o.classification != n.classification || o.iso_value != n.iso_value;
+        if o.interpolation != n.interpolation && self.bricks.is_some() {
+            self.scene = old;
+            return Err(Error::invalid(
+                "render.interpolation",
+                "a bricked renderer's filter is its brick cache's",
+            ));
+        }
         if o.interpolation != n.interpolation {
             let dims = self.volume.grid().dims;
             self.coefficients = (n.interpolation == Interpolation::Tricubic).then(|| {
@@ -388,7 +404,8 @@ impl Renderer {
     /// Will frames trace eight rays at once? (Packets are on, the CPU has AVX2, and the
     /// scene is one the packet integrator covers: see `Integrator::packets`.)
     pub fn packets_active(&self) -> bool {
-        self.packets
+        self.bricks.is_none()
+            && self.packets
             && !self.cut_faces()
             && with_field!(self, |field| self.integrator().packets(field))
     }
@@ -515,6 +532,9 @@ impl Renderer {
         if cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
             return None;
         }
+        if self.bricks.is_some() {
+            return self.render_bricked_or_blank(progress, cancel);
+        }
         let bounds = self.depth_bounds();
         let bounds = bounds.as_ref();
         match &self.skipping {
@@ -538,8 +558,11 @@ impl Renderer {
     }
 
     /// The distance along pixel (x, y)'s ray, from the eye, of the first crossing of the iso
-    /// value (isosurface scenes), or `None`.
+    /// value (isosurface scenes), or `None` (always, for a bricked renderer).
     pub fn first_hit(&self, x: u32, y: u32) -> Option<f64> {
+        if self.bricks.is_some() {
+            return None;
+        }
         let (input, t0) = PixelRays::new(self).input(x, y)?;
         let hit = with_field!(self, |field| self
             .integrator()
@@ -730,6 +753,7 @@ fn jitter(seed: u64, x: u32, y: u32) -> f32 {
     (z >> 40) as f32 / (1u64 << 24) as f32
 }
 
+mod bricked;
 mod kernel;
 mod rays;
 mod tiles;
