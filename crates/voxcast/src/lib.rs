@@ -13,6 +13,7 @@ pub mod huge_pages;
 pub mod image;
 pub mod integrate;
 pub mod interval;
+pub mod material;
 pub mod render;
 pub mod sample;
 pub mod scene;

@@ -1,0 +1,147 @@
+use super::fractions::{fractions_at, mixture_fraction};
+use super::phantom::{score, NestedSpheres, Phantom};
+use super::*;
+
+fn phantom(noise: f64, values: [f64; 3]) -> Phantom {
+    NestedSpheres {
+        size: 48,
+        radii: [18.0, 9.5],
+        values,
+        noise,
+        seed: 7,
+    }
+    .build()
+    .unwrap()
+}
+
+/// The bar: σ at 4 % of the step between neighbouring material values.
+#[test]
+fn boundary_fraction_error_meets_the_bar_where_threshold_and_gmm_do_not() {
+    let p = phantom(4.0, [0.0, 100.0, 200.0]);
+    let bins = ValueBins::of(&p.volume);
+    let model = MaterialModel::fit(&bins, 3, Init::Auto, Basis::WithMixtures).unwrap();
+    for (m, truth) in model.materials.iter().zip([0.0, 100.0, 200.0]) {
+        assert!((m.mean - truth).abs() < 1.0, "{model:?}");
+        assert!((m.sigma - 4.0).abs() < 0.4, "{model:?}");
+    }
+    let ours = score(&classify(&p.volume, &model, Method::Model), &p.fractions, 3);
+    assert!(ours.boundary_voxels > 5000);
+    assert!(ours.boundary_error <= 0.06, "{ours:?}");
+    for (c, v) in ours.volume.iter().enumerate() {
+        let rel = (v - p.analytic_volume[c]).abs() / p.analytic_volume[c];
+        assert!(rel < 0.01, "material {c}: {v} vs {}", p.analytic_volume[c]);
+    }
+    let hard = score(
+        &classify(&p.volume, &model, Method::HardThreshold),
+        &p.fractions,
+        3,
+    );
+    assert!(hard.boundary_error > 0.15, "{hard:?}");
+    let gmm = MaterialModel::fit(&bins, 3, Init::Auto, Basis::PureOnly).unwrap();
+    assert!(gmm.mixture_shares.iter().all(|&s| s == 0.0));
+    let plain = score(
+        &classify(&p.volume, &gmm, Method::PurePosterior),
+        &p.fractions,
+        3,
+    );
+    assert!(plain.boundary_error > 0.15, "{plain:?}");
+}
+
+#[test]
+fn error_grows_with_noise_and_stays_below_the_threshold_baseline() {
+    let mut last = 0.0;
+    for noise in [2.0, 8.0, 15.0] {
+        let p = phantom(noise, [0.0, 100.0, 200.0]);
+        let model = MaterialModel::fit(
+            &ValueBins::of(&p.volume),
+            3,
+            Init::Auto,
+            Basis::WithMixtures,
+        )
+        .unwrap();
+        let e = score(&classify(&p.volume, &model, Method::Model), &p.fractions, 3);
+        let hard = score(
+            &classify(&p.volume, &model, Method::HardThreshold),
+            &p.fractions,
+            3,
+        );
+        assert!(e.boundary_error > last, "{noise}: {e:?}");
+        assert!(e.boundary_error < hard.boundary_error, "{noise}: {e:?}");
+        last = e.boundary_error;
+    }
+}
+
+#[test]
+fn neighbourhood_gate_keeps_noise_in_pure_regions_pure() {
+    let p = phantom(15.0, [0.0, 100.0, 200.0]);
+    let model = MaterialModel::fit(
+        &ValueBins::of(&p.volume),
+        3,
+        Init::Auto,
+        Basis::WithMixtures,
+    )
+    .unwrap();
+    let gated = score(&classify(&p.volume, &model, Method::Model), &p.fractions, 3);
+    let value_only = score(
+        &classify(&p.volume, &model, Method::ModelValueOnly),
+        &p.fractions,
+        3,
+    );
+    assert!(
+        gated.overall_error < 0.8 * value_only.overall_error,
+        "{gated:?} vs {value_only:?}"
+    );
+    assert!(gated.boundary_error <= value_only.boundary_error + 0.005);
+}
+
+#[test]
+fn fractions_are_a_partition_and_the_table_matches_the_model() {
+    let p = phantom(4.0, [-1000.0, 40.0, 700.0]);
+    let model =
+        MaterialModel::fit(&ValueBins::of(&p.volume), 3, Init::Ct, Basis::WithMixtures).unwrap();
+    for (m, truth) in model.materials.iter().zip([-1000.0, 40.0, 700.0]) {
+        assert!((m.mean - truth).abs() < 2.0, "{model:?}");
+    }
+    let f = classify(&p.volume, &model, Method::ModelValueOnly);
+    let data = p.volume.data();
+    let mut exact = [0.0f64; 3];
+    for (i, v) in f.chunks(3).enumerate() {
+        let sum: f32 = v.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-5 && v.iter().all(|&x| (0.0..=1.0).contains(&x)));
+        if i % 97 == 0 {
+            fractions_at(&model, data.get_f32(i) as f64, 0b11, &mut exact);
+            for c in 0..3 {
+                assert!((v[c] as f64 - exact[c]).abs() < 2e-3, "voxel {i}");
+            }
+        }
+    }
+    let l = labels(&f, 3);
+    assert_eq!(l.len(), f.len() / 3);
+    // A voxel deep in the core is material 2, one in a corner material 0.
+    let n = 48;
+    assert_eq!(l[(24 * n + 24) * n + 24], 2);
+    assert_eq!(l[0], 0);
+}
+
+#[test]
+fn mixture_fraction_inverts_a_noiseless_mix() {
+    for t in [0.0, 0.1, 0.5, 0.9, 1.0] {
+        let v = 100.0 + 100.0 * t;
+        let got = mixture_fraction(100.0, 200.0, 0.01, v);
+        assert!((got - t).abs() < 1e-3, "{t}: {got}");
+    }
+    // Symmetric about the midpoint, and shrunk toward it under noise.
+    let a = mixture_fraction(0.0, 1.0, 0.1, 0.2);
+    let b = mixture_fraction(0.0, 1.0, 0.1, 0.8);
+    assert!((a + b - 1.0).abs() < 1e-9);
+    assert!(mixture_fraction(0.0, 1.0, 0.1, -0.5) < 0.05);
+}
+
+#[test]
+fn bad_material_counts_are_refused() {
+    let p = phantom(4.0, [0.0, 100.0, 200.0]);
+    let bins = ValueBins::of(&p.volume);
+    assert!(MaterialModel::fit(&bins, 0, Init::Auto, Basis::WithMixtures).is_err());
+    assert!(MaterialModel::fit(&bins, 6, Init::Ct, Basis::WithMixtures).is_err());
+    assert!(MaterialModel::fit(&bins, 17, Init::Auto, Basis::WithMixtures).is_err());
+}
