@@ -2,6 +2,7 @@
 
 mod backend;
 mod bench;
+mod classify;
 mod convert;
 mod generate;
 mod info;
@@ -44,6 +45,8 @@ enum Command {
     View(view::Args),
     /// Write a test volume of any size as an OME-Zarr store.
     Generate(generate::Args),
+    /// Fit materials and their mixtures to a volume's histogram; write each voxel's fractions.
+    Classify(classify::Args),
 }
 
 fn main() -> ExitCode {
@@ -62,6 +65,7 @@ fn main() -> ExitCode {
         Command::Convert(a) => convert::run(a),
         Command::View(a) => view::run(a),
         Command::Generate(a) => generate::run(a),
+        Command::Classify(a) => classify::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

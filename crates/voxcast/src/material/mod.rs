@@ -11,9 +11,12 @@ pub mod fractions;
 pub mod model;
 pub mod normal;
 pub mod phantom;
+pub mod plot;
+pub mod transfer;
 
 pub use fractions::{classify, labels, Method};
 pub use model::{Basis, Init, Material, MaterialModel, ValueBins};
+pub use transfer::{MaterialStyle, MaterialsSpec};
 
 #[cfg(test)]
 mod tests;

@@ -145,3 +145,109 @@ fn bad_material_counts_are_refused() {
     assert!(MaterialModel::fit(&bins, 6, Init::Ct, Basis::WithMixtures).is_err());
     assert!(MaterialModel::fit(&bins, 17, Init::Auto, Basis::WithMixtures).is_err());
 }
+
+fn styles() -> MaterialsSpec {
+    serde_json::from_str(
+        r#"{"materials": [
+            {"mean": 0, "sigma": 4, "color": [0, 0, 1], "opacity": 0},
+            {"mean": 100, "sigma": 4, "color": [1, 0, 0], "opacity": 0.2},
+            {"mean": 200, "sigma": 4, "color": [1, 1, 1], "opacity": 0.8}]}"#,
+    )
+    .unwrap()
+}
+
+#[test]
+fn per_material_transfer_function_is_the_opacity_weighted_mix() {
+    let tf = styles().transfer_function(1.0).unwrap();
+    let range = crate::ValueRange {
+        min: 0.0,
+        max: 200.0,
+    };
+    // Pure materials give their own colour and opacity.
+    assert!(tf.opacity_at(0.0, range) < 1e-3);
+    assert!((tf.opacity_at(100.0, range) - 0.2).abs() < 5e-3);
+    let c = tf.color_at(100.0, range);
+    assert!(
+        (c[0] - 1.0).abs() < 1e-3 && c[1] < 1e-3 && c[2] < 1e-3,
+        "{c:?}"
+    );
+    assert!((tf.opacity_at(200.0, range) - 0.8).abs() < 5e-3);
+    // Halfway between the transparent and the red material: half the red opacity, and red
+    // (the transparent material adds no colour) — not the plain average, purple.
+    let c = tf.color_at(50.0, range);
+    assert!((tf.opacity_at(50.0, range) - 0.1).abs() < 0.01);
+    assert!(c[0] > 0.99 && c[2] < 0.01, "{c:?}");
+    // Halfway red–white: α = 0.5, colour (0.2·red + 0.8·white) / 1.0.
+    let c = tf.color_at(150.0, range);
+    assert!((tf.opacity_at(150.0, range) - 0.5).abs() < 0.01);
+    assert!(
+        (c[1] - 0.8).abs() < 0.02 && (c[0] - 1.0).abs() < 1e-3,
+        "{c:?}"
+    );
+}
+
+#[test]
+fn scene_takes_materials_and_refuses_mixed_keys() {
+    let spec: crate::scene::TransferFunctionSpec = serde_json::from_str(&format!(
+        r#"{{"materials": {}}}"#,
+        serde_json::to_string(&styles()).unwrap()
+    ))
+    .unwrap();
+    let tf = spec.resolve().unwrap();
+    assert_eq!(tf.space, crate::transfer::TfSpace::Data);
+    let mut mixed = spec.clone();
+    mixed.preset = Some("ct-bone".into());
+    let e = mixed.resolve().unwrap_err().to_string();
+    assert!(e.contains("transfer_function.preset"), "{e}");
+    let mut unsorted = styles();
+    unsorted.materials.swap(0, 1);
+    let e = unsorted.model().unwrap_err().to_string();
+    assert!(e.contains("materials[1]"), "{e}");
+    let mut wrong = styles();
+    wrong.mixture_shares = Some(vec![0.1]);
+    assert!(wrong.model().is_err());
+}
+
+/// The figures of docs/materials.md: `cargo test -p voxcast --lib material_figures --
+/// --ignored --nocapture` (set VOXCAST_FIGURES=DIR to also write the fit's plot there).
+#[test]
+#[ignore]
+fn material_figures() {
+    println!(
+        "| σ / step | method | boundary error | all voxels | volume 0 / 1 / 2 (analytic {}) |",
+        "…"
+    );
+    println!("|---|---|---|---|---|");
+    for noise in [2.0, 4.0, 8.0, 15.0, 25.0] {
+        let p = phantom(noise, [0.0, 100.0, 200.0]);
+        let bins = ValueBins::of(&p.volume);
+        let model = MaterialModel::fit(&bins, 3, Init::Auto, Basis::WithMixtures).unwrap();
+        let gmm = MaterialModel::fit(&bins, 3, Init::Auto, Basis::PureOnly).unwrap();
+        if noise == 4.0 {
+            println!(
+                "analytic volumes {:?}; model {model:?}; gmm {gmm:?}",
+                p.analytic_volume
+            );
+            if let Ok(dir) = std::env::var("VOXCAST_FIGURES") {
+                plot::plot(&bins, &model, 900, 360)
+                    .write_png(
+                        &std::path::Path::new(&dir).join("materials-phantom-fit.png"),
+                        None,
+                    )
+                    .unwrap();
+            }
+        }
+        for (name, m, method) in [
+            ("model (gated)", &model, Method::Model),
+            ("model, value only", &model, Method::ModelValueOnly),
+            ("Gaussian mixture", &gmm, Method::PurePosterior),
+            ("hard threshold", &model, Method::HardThreshold),
+        ] {
+            let s = score(&classify(&p.volume, m, method), &p.fractions, 3);
+            println!(
+                "| {:.0} % | {name} | {:.3} | {:.4} | {:.0} / {:.0} / {:.0} |",
+                noise, s.boundary_error, s.overall_error, s.volume[0], s.volume[1], s.volume[2]
+            );
+        }
+    }
+}

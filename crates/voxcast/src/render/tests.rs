@@ -53,6 +53,7 @@ fn tf(
         color: Some(color),
         unit_distance: Some(unit),
         gradient_opacity: None,
+        materials: None,
     }
 }
 

@@ -62,6 +62,7 @@ impl Scene {
                 color: Some(tf.color),
                 unit_distance: Some(tf.unit_distance),
                 gradient_opacity: None,
+                materials: None,
             },
         };
         let camera = if facts.oriented {

@@ -90,11 +90,18 @@ pub struct TransferFunctionSpec {
     /// [Lev88] gradient-magnitude opacity modulation: (magnitude, factor) points.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gradient_opacity: Option<Vec<(f64, f64)>>,
+    /// Per-material colour and opacity under a material model (see [`crate::material::transfer`]);
+    /// replaces `preset`, `opacity` and `color`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub materials: Option<crate::material::MaterialsSpec>,
 }
 
 impl TransferFunctionSpec {
     /// The transfer function this spec describes, validated.
     pub fn resolve(&self) -> Result<TransferFunction> {
+        if let Some(m) = &self.materials {
+            return self.resolve_materials(m);
+        }
         let mut tf = match &self.preset {
             Some(name) => preset(name).ok_or_else(|| {
                 let names: Vec<&str> = PRESETS.iter().map(|p| p.0).collect();
@@ -484,6 +491,7 @@ impl Scene {
                 ]),
                 unit_distance: Some(1.0),
                 gradient_opacity: None,
+                materials: None,
             },
             camera: CameraSpec {
                 distance_factor: 1.9,
