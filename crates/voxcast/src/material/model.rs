@@ -240,7 +240,27 @@ impl MaterialModel {
             .windows(2)
             .map(|w| w[1] - w[0])
             .fold(hi - lo, f64::min);
-        let sigma0 = (min_gap / 8.0).max(bins.width);
+        // Each material starts as narrow as its nearest neighbour asks (an eighth of the gap)
+        // and may not spread past half of it: a wider "material" would swallow its neighbour
+        // or the boundary between them, which the mixtures are there to explain.
+        let gap = |m: &[f64], i: usize| {
+            let left = if i > 0 {
+                m[i] - m[i - 1]
+            } else {
+                f64::INFINITY
+            };
+            let right = if i + 1 < m.len() {
+                m[i + 1] - m[i]
+            } else {
+                f64::INFINITY
+            };
+            let g = left.min(right);
+            if g.is_finite() {
+                g
+            } else {
+                min_gap
+            }
+        };
         let sigma_floor = 0.3 * bins.width;
         let mix_share = match basis {
             Basis::WithMixtures if k > 1 => 0.2 / (k - 1) as f64,
@@ -248,11 +268,10 @@ impl MaterialModel {
         };
         let pure_share = (1.0 - mix_share * (k.saturating_sub(1)) as f64) / k as f64;
         let mut model = MaterialModel {
-            materials: means
-                .iter()
-                .map(|&mean| Material {
-                    mean,
-                    sigma: sigma0,
+            materials: (0..k)
+                .map(|i| Material {
+                    mean: means[i],
+                    sigma: (gap(&means, i) / 8.0).max(bins.width),
                     share: pure_share,
                 })
                 .collect(),
@@ -322,6 +341,10 @@ impl MaterialModel {
                 if model.materials[kk].mean < floor {
                     model.materials[kk].mean = floor;
                 }
+            }
+            let now: Vec<f64> = model.materials.iter().map(|m| m.mean).collect();
+            for (kk, m) in model.materials.iter_mut().enumerate() {
+                m.sigma = m.sigma.min((gap(&now, kk) / 2.0).max(sigma_floor));
             }
             if (ll - last_ll).abs() <= 1e-10 * ll.abs().max(1.0) {
                 break;

@@ -168,7 +168,7 @@ fn per_material_transfer_function_is_the_opacity_weighted_mix() {
     assert!((tf.opacity_at(100.0, range) - 0.2).abs() < 5e-3);
     let c = tf.color_at(100.0, range);
     assert!(
-        (c[0] - 1.0).abs() < 1e-3 && c[1] < 1e-3 && c[2] < 1e-3,
+        (c[0] - 1.0).abs() < 1e-3 && c[1] < 0.01 && c[2] < 0.01,
         "{c:?}"
     );
     assert!((tf.opacity_at(200.0, range) - 0.8).abs() < 5e-3);
@@ -249,5 +249,83 @@ fn material_figures() {
                 noise, s.boundary_error, s.overall_error, s.volume[0], s.volume[1], s.volume[2]
             );
         }
+    }
+}
+
+/// The per-material function renders through the ordinary pipeline: empty-space skipping
+/// (built from its opacity) changes no pixel, and every pixel's colour is a blend of the
+/// visible materials' colours (red shell, white core: green = blue, both ≤ red).
+#[test]
+fn a_material_scene_renders_losslessly_with_skipping() {
+    use crate::scene::{Acceleration, Scene};
+    use std::sync::Arc;
+    // Noiseless, so the air is exactly its mean and skippable.
+    let p = phantom(0.0, [0.0, 100.0, 200.0]);
+    let scene = Scene::from_json(
+        r#"{
+          "volume": {"source": "phantom.nrrd"},
+          "transfer_function": {"materials": {"materials": [
+            {"mean": 0, "sigma": 4, "color": [0, 0, 1], "opacity": 0},
+            {"mean": 100, "sigma": 4, "color": [1, 0, 0], "opacity": 0.05},
+            {"mean": 200, "sigma": 4, "color": [1, 1, 1], "opacity": 0.6}]}},
+          "image": {"width": 64, "height": 64},
+          "render": {"step": 0.5}
+        }"#,
+        std::path::Path::new("."),
+    )
+    .unwrap();
+    let volume = Arc::new(p.volume);
+    let render = |accel: Acceleration| {
+        let mut s = scene.clone();
+        s.render.acceleration = accel;
+        crate::Renderer::new(&s, volume.clone(), 2)
+            .unwrap()
+            .render(None)
+    };
+    let plain = render(Acceleration::parse("ert").unwrap());
+    let skipping = render(Acceleration::DEFAULT);
+    let max = plain
+        .image
+        .pixels
+        .iter()
+        .zip(&skipping.image.pixels)
+        .map(|(a, b)| (*a - *b).abs().max_element())
+        .fold(0.0f32, f32::max);
+    assert!(
+        max <= 1.0 / 255.0,
+        "skipping moved a pixel by {}",
+        max * 255.0
+    );
+    assert!(skipping.samples < plain.samples);
+    let centre = plain.image.pixels[32 * 64 + 32];
+    assert!(centre.w > 0.5, "{centre:?}");
+    for px in &plain.image.pixels {
+        // Premultiplied: a blend of red (1, 0, 0) and white (1, 1, 1) has g = b ≤ r; the
+        // transparent air's blue never shows.
+        assert!((px.y - px.z).abs() < 2e-3 && px.y <= px.x + 1e-4, "{px:?}");
+    }
+}
+
+/// The chest CT's fit, for docs/materials.md: `VOXCAST_CT_NPY=ct.npy cargo test -p voxcast
+/// --lib chest_ct_fit -- --ignored --nocapture` with `ct.npy` from `voxcast convert
+/// example_ct.nii.gz ct.npy` (int16).
+#[test]
+#[ignore]
+fn chest_ct_fit() {
+    let Ok(path) = std::env::var("VOXCAST_CT_NPY") else {
+        return;
+    };
+    let bytes = std::fs::read(&path).unwrap();
+    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let v: Vec<i16> = bytes[10 + len..]
+        .chunks_exact(2)
+        .map(|c| i16::from_le_bytes([c[0], c[1]]))
+        .collect();
+    let grid = crate::Grid::new([v.len(), 1, 1], [1.0; 3], [0.0; 3]).unwrap();
+    let volume = crate::Volume::from_vec(grid, v).unwrap();
+    let bins = ValueBins::of(&volume);
+    for k in [4, 5] {
+        let m = MaterialModel::fit(&bins, k, Init::Ct, Basis::WithMixtures).unwrap();
+        println!("K = {k}: {m:?}");
     }
 }

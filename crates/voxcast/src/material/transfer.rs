@@ -18,6 +18,9 @@ use crate::transfer::{TfSpace, TransferFunction};
 /// Points the tabulated transfer function has.
 pub const SAMPLES: usize = 1024;
 
+/// Fractions below this are dropped from the mix (see [`MaterialsSpec::transfer_function`]).
+pub const FRACTION_FLOOR: f64 = 1e-3;
+
 /// One material of a scene's per-material transfer function.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -132,6 +135,16 @@ impl MaterialsSpec {
         for i in 0..SAMPLES {
             let v = lo + (hi - lo) * i as f64 / (SAMPLES - 1) as f64;
             fractions_at(&model, v, all, &mut f);
+            // Fractions under 0.1 % count as none (the rest renormalized), so a transparent
+            // material's own values are exactly transparent and empty-space skipping can
+            // skip them; a mixture's tail would otherwise leave them at α ≈ 1e-4.
+            f.iter_mut().for_each(|x| {
+                if *x < FRACTION_FLOOR {
+                    *x = 0.0
+                }
+            });
+            let sum: f64 = f.iter().sum();
+            f.iter_mut().for_each(|x| *x /= sum);
             let (a, c) = mix(&self.materials, &f);
             opacity.push((v, a));
             color.push((v, c));
