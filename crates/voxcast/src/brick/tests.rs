@@ -40,6 +40,7 @@ fn scene(render: RenderSpec) -> Scene {
             color: Some(ml.color),
             unit_distance: Some(0.5),
             gradient_opacity: None,
+            materials: None,
         },
         camera: Default::default(),
         image: ImageSpec {

@@ -43,6 +43,7 @@ fn ml_tf() -> TransferFunctionSpec {
         color: Some(ml.color),
         unit_distance: Some(0.5),
         gradient_opacity: None,
+        materials: None,
     }
 }
 
@@ -55,6 +56,7 @@ fn constant_tf(alpha0: f64) -> TransferFunctionSpec {
         color: Some(vec![(0.0, [1.0, 1.0, 1.0])]),
         unit_distance: Some(1.0),
         gradient_opacity: None,
+        materials: None,
     }
 }
 
