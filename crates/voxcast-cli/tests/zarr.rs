@@ -142,3 +142,53 @@ fn bad_store_arguments_fail_clearly() {
     ]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("coarser level"));
 }
+
+#[test]
+fn a_store_renders_and_benches_from_bricks_as_from_memory() {
+    let store = tmp("bricks.ome.zarr");
+    ok(&[
+        "generate",
+        "marschner-lobb",
+        "--dims",
+        "40,36,44",
+        "--dtype",
+        "uint16",
+        "--chunk",
+        "16",
+        "-o",
+        s(&store),
+    ]);
+    let (whole, bricked) = (tmp("whole.png"), tmp("bricked.png"));
+    let common = ["--size", "48x40", "--threads", "2"];
+    let mut args = vec!["render", s(&store), "-o", s(&whole)];
+    args.extend(common);
+    ok(&args);
+    let mut args = vec!["render", s(&store), "-o", s(&bricked), "--bricked"];
+    args.extend(common);
+    ok(&args);
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(&bricked).unwrap(),
+        "a store rendered from bricks is the in-memory image, byte for byte"
+    );
+    let json = tmp("bricked-bench.json");
+    let mut args = vec![
+        "bench",
+        s(&store),
+        "--bricked",
+        "--frames",
+        "1",
+        "--json",
+        s(&json),
+    ];
+    args.extend(common);
+    let text = ok(&args);
+    assert!(text.contains("kernel=bricked"), "{text}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["kernel"], "bricked");
+    assert!(
+        report["peak_rss_bytes"].as_u64().unwrap_or(0) > 0,
+        "{report}"
+    );
+}

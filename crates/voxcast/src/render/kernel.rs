@@ -19,15 +19,19 @@ pub enum Kernel {
     RunsAvx2,
     /// One ray at a time, one sample at a time (portable: SSE2 on x86-64, NEON-free aarch64).
     Scalar,
+    /// One sample at a time through the brick cache's field (`brick/field.rs`): volumes read
+    /// from bricks.
+    Bricked,
 }
 
 impl Kernel {
-    /// A short name for reports: `packets-avx2`, `runs-avx2`, `scalar`.
+    /// A short name for reports: `packets-avx2`, `runs-avx2`, `scalar`, `bricked`.
     pub fn name(self) -> &'static str {
         match self {
             Kernel::PacketsAvx2 => "packets-avx2",
             Kernel::RunsAvx2 => "runs-avx2",
             Kernel::Scalar => "scalar",
+            Kernel::Bricked => "bricked",
         }
     }
 }
@@ -38,6 +42,10 @@ impl Renderer {
     /// has AVX2 (and `VOXCAST_SIMD` is not `off`) and the filter has a vector path, else the
     /// portable one-sample loop (MIP, MinIP, average, isosurfaces, pre-integration, …).
     pub fn kernel(&self) -> Kernel {
+        // A bricked renderer's volume holds no voxels: its frames sample through the bricks.
+        if self.bricks.is_some() {
+            return Kernel::Bricked;
+        }
         if self.packets_active() {
             return Kernel::PacketsAvx2;
         }
