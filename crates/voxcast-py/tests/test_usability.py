@@ -23,7 +23,7 @@ def ml():
 
 
 def slow_scene(ml):
-    return voxcast.Scene(ml, "marschner-lobb", width=128, height=128, step=0.1, shading=True,
+    return voxcast.Scene(ml, "marschner-lobb", width=192, height=192, step=0.1, shading=True,
                          interpolation="tricubic", acceleration="none")
 
 
