@@ -52,10 +52,16 @@ def test_ctrl_c_stops_a_long_render_and_the_scene_still_renders(ml):
 
 
 def test_the_progress_bar_draws_on_a_terminal_only_when_asked_or_slow(ml, capsys):
-    voxcast.Scene(ml, **SIZE).render(progress=True)
-    err = capsys.readouterr().err
-    # forced on, a quick frame may finish before the first report: then nothing is drawn
-    assert err == "" or "voxcast: rendering [" in err
+    from voxcast import _progress
+
+    bar = _progress.Bar(force=True)
+    bar(5, 10)
+    bar.close()
+    assert "voxcast: rendering [###############...............]  50%" in capsys.readouterr().err
+    quiet = _progress.Bar()  # not forced, not a terminal, not yet a second old
+    quiet(5, 10)
+    quiet.close()
+    assert capsys.readouterr().err == ""
     voxcast.Scene(ml, **SIZE).render()
     assert capsys.readouterr().err == "", "a quick frame, not a terminal: quiet"
 
