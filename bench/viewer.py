@@ -88,7 +88,9 @@ def run(scene: str, size: int, threads: int, browser, screenshot: str | None = N
             page.screenshot(path=screenshot)
             print(f"wrote {screenshot}")
             return
-        full_ms = [page.evaluate("window.voxcast.lastFinal.header.render_ms")]
+        # Warm full-quality frames only (as `voxcast bench` times frames after a warm-up): the
+        # refinement after the drag and the full frames rendered for the PSNR below.
+        full_ms = []
         background = page.evaluate("window.voxcast.state().image.background")
         box = page.locator("#view").bounding_box()
         x0, y0 = box["x"] + box["width"] * 0.3, box["y"] + box["height"] / 2
@@ -129,6 +131,7 @@ def run(scene: str, size: int, threads: int, browser, screenshot: str | None = N
         psnrs = []
         for r in sample:
             full = bytes(page.evaluate("(v) => window.voxcast.renderFull(v).then(b => Array.from(b))", r["view"]))
+            full_ms.append(page.evaluate("window.voxcast.lastHidden.render_ms"))
             psnrs.append(psnr(decode(full, background), decode(bytes(r["b"]), background)))
         # A transfer-function edit (opacity of every point × 0.8): its first frame.
         t0 = page.evaluate(

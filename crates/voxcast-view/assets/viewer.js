@@ -137,17 +137,20 @@
     dirty = true;
     interactive = moving;
     if (moving) lastInput = performance.now();
+    // Sent from the input event itself when the connection is free: waiting for the next
+    // animation frame would add up to 16 ms to every frame's latency.
+    trySend();
   }
   function viewState(image) {
     const v = clone(state);
     if (image) v.image = image;
     return v;
   }
-  function pump() {
+  // While input moves, one request at a time: the next goes as soon as the last one's first
+  // frame is in (or after 250 ms), so each is rendered rather than cancelled by the next;
+  // the server still cancels whatever is in flight when a newer request arrives.
+  function trySend() {
     const now = performance.now();
-    // While input moves, one request at a time: the next goes when the last one's first
-    // frame is in (or after 250 ms), so each is rendered rather than cancelled by the next;
-    // the server still cancels whatever is in flight when a newer request arrives.
     const free = !interactive || !awaiting || now - awaiting.at > 250;
     if (dirty && hello && free) {
       dirty = false;
@@ -163,11 +166,14 @@
       send({ type: "render", id, interactive, quality: +$("quality").value, view });
       if (!interactive) saveCameraToUrl();
     }
+  }
+  function pump() {
     // Input that stopped without an explicit end (a wheel) gets its final request.
     if (interactive && performance.now() - lastInput > 150 && !dragging) {
       interactive = false;
       dirty = true;
     }
+    trySend();
     requestAnimationFrame(pump);
   }
 
@@ -179,7 +185,11 @@
     // From the first input that this request carried to its first frame.
     if (h.level === 0 && inputAt.has(h.id)) h.input_to_frame_ms = t - inputAt.get(h.id);
     inputAt.delete(h.id);
-    if (awaiting && h.id >= awaiting.id) awaiting = null;
+    if (awaiting && h.id >= awaiting.id) {
+      awaiting = null;
+      // The input gathered while this frame was made goes out now, not at the next tick.
+      trySend();
+    }
     const blob = new Blob([bytes], { type: h.format === "png" ? "image/png" : "image/jpeg" });
     h.bytes = bytes.length;
     h.received_ms = t;
@@ -188,6 +198,7 @@
     if (api.frames.length > 2000) api.frames.splice(0, 1000);
     if (hidden.has(h.id)) {
       if (h.final) {
+        api.lastHidden = h;
         hidden.get(h.id)(bytes.slice());
         hidden.delete(h.id);
       }

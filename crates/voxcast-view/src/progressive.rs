@@ -7,9 +7,34 @@
 //! `AutoAdjustSampleDistances` does from the last frame time), so the coarse pass tracks
 //! the scene, the view and the machine.
 
-/// The step multipliers a coarse pass uses (few, so the tables are rebuilt only when the
-/// needed reduction changes class, not on every frame).
-const STEP_FACTORS: [f64; 5] = [1.0, 1.5, 2.0, 3.0, 4.0];
+use std::time::{Duration, Instant};
+
+/// The coarse passes a request may get, as (resolution divisor, step multiplier), in the order
+/// they are tried: full resolution with a longer step first, half resolution only beyond a 4×
+/// step. Few, so the tables are rebuilt only when the needed reduction changes class, not on
+/// every frame.
+const CLASSES: [(u32, f64); 9] = [
+    (1, 1.5),
+    (1, 2.0),
+    (1, 3.0),
+    (1, 4.0),
+    (2, 1.0),
+    (2, 1.5),
+    (2, 2.0),
+    (2, 3.0),
+    (2, 4.0),
+];
+
+/// How long a class's own measured time stands for it: the view and the transfer function
+/// change what a frame costs, so an older measurement gives way to the full-frame estimate.
+const FRESH: Duration = Duration::from_secs(2);
+
+/// A class's measured render time.
+#[derive(Clone, Copy, Debug)]
+struct Measured {
+    ms: f64,
+    at: Instant,
+}
 
 /// How one pass renders.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,7 +67,11 @@ impl Pass {
     }
 }
 
-/// The frame-time budget and the learned cost of a full-quality frame.
+/// The frame-time budget and what frames were learned to cost: a full-quality frame (from
+/// every pass, scaled by its reduction, as VTK's `AutoAdjustSampleDistances` learns from the
+/// last frame time), and each coarse class on its own, because a class's cost is not the full
+/// frame's divided by its reduction (a half-resolution frame keeps its per-ray overheads; a
+/// longer step skips differently).
 #[derive(Clone, Debug)]
 pub struct Budget {
     /// Milliseconds a coarse pass should take to render.
@@ -52,6 +81,8 @@ pub struct Budget {
     /// Estimated milliseconds of a full-quality frame at the current view (`None` until a
     /// frame was timed).
     full_ms: Option<f64>,
+    /// The last measured time of each of [`CLASSES`].
+    classes: [Option<Measured>; CLASSES.len()],
 }
 
 impl Budget {
@@ -61,6 +92,7 @@ impl Budget {
             target_ms,
             settle_ms,
             full_ms: None,
+            classes: [None; CLASSES.len()],
         }
     }
 
@@ -71,32 +103,53 @@ impl Budget {
 
     /// Learns from a pass that took `ms` to render.
     pub fn observe(&mut self, pass: &Pass, ms: f64) {
+        self.observe_at(pass, ms, Instant::now());
+    }
+
+    /// [`Budget::observe`] at a given time.
+    fn observe_at(&mut self, pass: &Pass, ms: f64, now: Instant) {
+        let smooth = |old: f64| 0.5 * old + 0.5 * ms;
         let full = ms * pass.reduction();
         self.full_ms = Some(match self.full_ms {
             // Smoothed, but quick to follow: a rotation changes the cost frame by frame.
             Some(old) => 0.5 * old + 0.5 * full,
             None => full,
         });
+        let class = CLASSES
+            .iter()
+            .position(|&(scale, step)| scale == pass.scale && step == pass.step_factor);
+        if let Some(i) = class {
+            let old = self.classes[i].filter(|m| now.duration_since(m.at) < FRESH);
+            self.classes[i] = Some(Measured {
+                ms: old.map_or(ms, |m| smooth(m.ms)),
+                at: now,
+            });
+        }
     }
 
     /// The coarse pass that fits the budget, or `None` when the full frame already does.
     pub fn coarse(&self) -> Option<Pass> {
+        self.coarse_at(Instant::now())
+    }
+
+    /// [`Budget::coarse`] at a given time: the first class whose expected time (its own
+    /// fresh measurement, else the full frame's divided by its reduction) fits the target;
+    /// the coarsest when none does.
+    fn coarse_at(&self, now: Instant) -> Option<Pass> {
         let full = self.full_ms?;
-        let need = full / self.target_ms;
-        if need <= 1.0 {
+        if full <= self.target_ms {
             return None;
         }
-        let max = STEP_FACTORS[STEP_FACTORS.len() - 1];
-        let (scale, need) = if need <= max {
-            (1, need)
-        } else {
-            (2, need / 4.0)
+        let expected = |i: usize| {
+            let (scale, step) = CLASSES[i];
+            self.classes[i]
+                .filter(|m| now.duration_since(m.at) < FRESH)
+                .map_or(full / (step * (scale * scale) as f64), |m| m.ms)
         };
-        let step_factor = STEP_FACTORS
-            .iter()
-            .copied()
-            .find(|&f| f >= need)
-            .unwrap_or(max);
+        let i = (0..CLASSES.len())
+            .find(|&i| expected(i) <= self.target_ms)
+            .unwrap_or(CLASSES.len() - 1);
+        let (scale, step_factor) = CLASSES[i];
         Some(Pass {
             step_factor,
             scale,
@@ -164,6 +217,34 @@ mod tests {
         let mut b = Budget::new(40.0, 150);
         b.observe(&Pass::FULL, 30.0);
         assert_eq!(b.coarse(), None);
+    }
+
+    #[test]
+    fn a_class_measured_slower_than_its_share_gives_way_to_a_coarser_one_while_fresh() {
+        let t0 = Instant::now();
+        let mut b = Budget::new(40.0, 150);
+        b.observe_at(&Pass::FULL, 100.0, t0);
+        let three = b.coarse_at(t0).unwrap();
+        assert_eq!((three.step_factor, three.scale), (3.0, 1));
+        // It took 45 ms, not 33: the next frame takes the 4x step (expected 117.5 / 4).
+        b.observe_at(&three, 45.0, t0);
+        assert_eq!(b.full_ms(), Some(117.5));
+        let four = b.coarse_at(t0).unwrap();
+        assert_eq!((four.step_factor, four.scale), (4.0, 1));
+        // Its own 50 ms rules the 4x step out as well: half resolution next (158.75 / 4).
+        b.observe_at(&four, 50.0, t0);
+        let next = b.coarse_at(t0).unwrap();
+        assert_eq!((next.step_factor, next.scale), (1.0, 2));
+        // Measurements go stale: two seconds on, the classes are expected from the full
+        // estimate again.
+        let later = t0 + FRESH;
+        let full = b.full_ms().unwrap();
+        let first = CLASSES
+            .iter()
+            .find(|&&(sc, st)| full / (st * (sc * sc) as f64) <= 40.0)
+            .unwrap();
+        let p = b.coarse_at(later).unwrap();
+        assert_eq!((p.scale, p.step_factor), *first);
     }
 
     #[test]

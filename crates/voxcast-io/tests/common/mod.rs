@@ -602,4 +602,6 @@ pub fn peak_rss() -> Option<u64> {
 }
 
 mod dicom_raw;
+// Each test binary uses its own part of the shared helpers.
+#[allow(unused_imports)]
 pub use dicom_raw::*;
