@@ -134,7 +134,7 @@ impl Renderer {
         let coefficients = (scene.render.interpolation == Interpolation::Tricubic).then(|| {
             pool.install(|| with_voxels!(volume.data(), |v| prefilter_bspline(v, grid.dims)))
         });
-        let tf = scene.transfer_function.resolve()?;
+        let tf = scene.resolve_transfer_function()?;
         let (lut, display_lut, preintegrated, gradient_opacity) = tables(scene, &volume, &tf);
         let camera = place_camera(scene, &volume)?;
         let mut renderer = Renderer {
@@ -304,7 +304,7 @@ impl Renderer {
         let mut scene = self.scene.clone();
         scene.transfer_function = spec;
         scene.validate()?;
-        self.tf = scene.transfer_function.resolve()?;
+        self.tf = scene.resolve_transfer_function()?;
         self.scene = scene;
         self.reclassify();
         Ok(())

@@ -41,6 +41,8 @@ fn scene(render: RenderSpec) -> Scene {
             unit_distance: Some(0.5),
             gradient_opacity: None,
             materials: None,
+            preset_file: None,
+            colormap: None,
         },
         camera: Default::default(),
         image: ImageSpec {

@@ -107,7 +107,7 @@ impl Renderer {
             .map_err(|e| {
                 Error::Unsupported(format!("cannot start {threads} render threads: {e}"))
             })?;
-        let tf = scene.transfer_function.resolve()?;
+        let tf = scene.resolve_transfer_function()?;
         let (lut, display_lut, preintegrated, gradient_opacity) = tables(scene, &volume, &tf);
         let camera = place_camera(scene, &volume)?;
         Ok(Renderer {

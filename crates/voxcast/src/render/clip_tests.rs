@@ -44,6 +44,8 @@ fn ml_tf() -> TransferFunctionSpec {
         unit_distance: Some(0.5),
         gradient_opacity: None,
         materials: None,
+        preset_file: None,
+        colormap: None,
     }
 }
 
@@ -57,6 +59,8 @@ fn constant_tf(alpha0: f64) -> TransferFunctionSpec {
         unit_distance: Some(1.0),
         gradient_opacity: None,
         materials: None,
+        preset_file: None,
+        colormap: None,
     }
 }
 

@@ -54,6 +54,8 @@ fn tf(
         unit_distance: Some(unit),
         gradient_opacity: None,
         materials: None,
+        preset_file: None,
+        colormap: None,
     }
 }
 

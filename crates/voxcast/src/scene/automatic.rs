@@ -63,6 +63,8 @@ impl Scene {
                 unit_distance: Some(tf.unit_distance),
                 gradient_opacity: None,
                 materials: None,
+                preset_file: None,
+                colormap: None,
             },
         };
         let camera = if facts.oriented {

@@ -17,10 +17,12 @@ use crate::volume::{Volume, VoxelType};
 
 mod acceleration;
 mod automatic;
+mod imported;
 mod validate;
 
 pub use acceleration::Acceleration;
 pub use automatic::{AutomaticScene, VolumeFacts};
+pub use imported::ColormapSpec;
 
 /// A complete scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -72,9 +74,16 @@ pub struct VolumeSpec {
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TransferFunctionSpec {
-    /// A named preset (see [`PRESETS`]); explicit keys below replace its parts.
+    /// A named preset (see [`PRESETS`]), or an entry of `preset_file`; explicit keys below
+    /// replace its parts.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub preset: Option<String>,
+    /// A 3D Slicer `presets.xml` (relative to the scene file) that `preset` names an entry of.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset_file: Option<String>,
+    /// A ParaView colour map as the colour points (replaces `color`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub colormap: Option<ColormapSpec>,
     /// `normalized` (positions in [0, 1] over min..max) or `data` (data units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub space: Option<TfSpace>,
@@ -97,20 +106,29 @@ pub struct TransferFunctionSpec {
 }
 
 impl TransferFunctionSpec {
-    /// The transfer function this spec describes, validated.
+    /// The transfer function this spec describes, validated (files relative to the current
+    /// directory; [`Scene::resolve_transfer_function`] resolves them against the scene's).
     pub fn resolve(&self) -> Result<TransferFunction> {
+        self.resolve_in(None)
+    }
+
+    /// The transfer function this spec describes, validated, with relative file keys
+    /// resolved against `base_dir`.
+    pub fn resolve_in(&self, base_dir: Option<&Path>) -> Result<TransferFunction> {
         if let Some(m) = &self.materials {
             return self.resolve_materials(m);
         }
-        let mut tf = match &self.preset {
-            Some(name) => preset(name).ok_or_else(|| {
+        let imported = self.imported_preset(base_dir)?;
+        let mut tf = match (&self.preset, imported) {
+            (_, Some(p)) => p.tf,
+            (Some(name), None) => preset(name).ok_or_else(|| {
                 let names: Vec<&str> = PRESETS.iter().map(|p| p.0).collect();
                 Error::invalid(
                     "transfer_function.preset",
                     format!("unknown preset '{name}' (known: {})", names.join(", ")),
                 )
             })?,
-            None => {
+            (None, None) => {
                 let missing = |k: &str| {
                     Error::invalid(
                         format!("transfer_function.{k}"),
@@ -120,7 +138,11 @@ impl TransferFunctionSpec {
                 TransferFunction {
                     space: TfSpace::Normalized,
                     opacity: self.opacity.clone().ok_or_else(|| missing("opacity"))?,
-                    color: self.color.clone().ok_or_else(|| missing("color"))?,
+                    color: match (&self.color, &self.colormap) {
+                        (Some(c), _) => c.clone(),
+                        (None, Some(_)) => Vec::new(), // filled from the colour map below
+                        (None, None) => return Err(missing("color")),
+                    },
                     unit_distance: 1.0,
                     gradient_opacity: None,
                 }
@@ -140,6 +162,9 @@ impl TransferFunctionSpec {
         }
         if self.gradient_opacity.is_some() {
             tf.gradient_opacity = self.gradient_opacity.clone();
+        }
+        if let Some(c) = &self.colormap {
+            tf.color = self.colormap_points(c, &tf, base_dir)?;
         }
         tf.validate()?;
         Ok(tf)
@@ -444,6 +469,12 @@ impl Scene {
             }
         })?;
         scene.base_dir = origin.parent().map(Path::to_path_buf);
+        scene
+            .apply_file_preset_lighting(text)
+            .map_err(|e| Error::Scene {
+                path: origin.to_path_buf(),
+                message: e.to_string(),
+            })?;
         scene.validate().map_err(|e| Error::Scene {
             path: origin.to_path_buf(),
             message: e.to_string(),
@@ -496,6 +527,8 @@ impl Scene {
                 unit_distance: Some(1.0),
                 gradient_opacity: None,
                 materials: None,
+                preset_file: None,
+                colormap: None,
             },
             camera: CameraSpec {
                 distance_factor: 1.9,

@@ -183,7 +183,7 @@ impl Scene {
                 "azimuth and elevation must be finite",
             ));
         }
-        self.transfer_function.resolve()?;
+        self.resolve_transfer_function()?;
         let v = &self.volume;
         if v.source.is_empty() {
             return Err(Error::invalid(

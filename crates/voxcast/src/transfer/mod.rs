@@ -5,6 +5,7 @@
 //! classification.
 
 pub mod automatic;
+pub mod import;
 mod lut;
 mod preintegrated;
 mod presets;
