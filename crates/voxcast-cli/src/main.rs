@@ -11,6 +11,7 @@ mod histogram2d;
 mod info;
 mod input;
 mod overrides;
+mod presets;
 mod progress;
 mod render;
 mod slice;
@@ -50,6 +51,8 @@ enum Command {
     Generate(generate::Args),
     /// Fit materials and their mixtures to a volume's histogram; write each voxel's fractions.
     Classify(classify::Args),
+    /// List the entries of a 3D Slicer presets.xml or a ParaView colour-map JSON.
+    Presets(presets::Args),
 }
 
 fn main() -> ExitCode {
@@ -69,6 +72,7 @@ fn main() -> ExitCode {
         Command::View(a) => view::run(a),
         Command::Generate(a) => generate::run(a),
         Command::Classify(a) => classify::run(a),
+        Command::Presets(a) => presets::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,8 @@
 //! Command-line flags that override a scene's settings. Enumerated values take the scene
 //! schema's names (parsed by the same deserializer), so flags and files never disagree.
 
+use std::path::PathBuf;
+
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde::de::DeserializeOwned;
@@ -64,9 +66,17 @@ pub struct Overrides {
     /// bisection | secant.
     #[arg(long)]
     pub refinement: Option<String>,
-    /// Replace the transfer function with a preset.
+    /// Replace the transfer function with a preset (built in, or an entry of --preset-file).
     #[arg(long)]
     pub preset: Option<String>,
+    /// A 3D Slicer presets.xml or a ParaView colour-map JSON that --preset names an entry of
+    /// (repeatable): a Slicer preset replaces the transfer function, shading and
+    /// interpolation; a colour map recolours the transfer function.
+    #[arg(long, value_name = "FILE")]
+    pub preset_file: Vec<PathBuf>,
+    /// Set by `voxcast view`, where --preset-file without --preset fills the page's lists.
+    #[arg(skip)]
+    pub preset_files_for_list: bool,
     /// Background colour R,G,B in 0..1.
     #[arg(long, value_name = "R,G,B")]
     pub background: Option<String>,
@@ -127,6 +137,8 @@ impl Overrides {
                 _ => bail!("--size {s}: expected WIDTHxHEIGHT, e.g. 512x512"),
             }
         }
+        // Before the render flags, so that --shading and --interpolation win over a preset's.
+        let preset_done = self.apply_preset_files(scene)?;
         let r = &mut scene.render;
         if let Some(v) = self.step {
             r.step = v;
@@ -196,7 +208,7 @@ impl Overrides {
         if let Some(v) = &self.view {
             c.view = Some(schema_value("view", v)?);
         }
-        if let Some(p) = &self.preset {
+        if let (Some(p), false) = (&self.preset, preset_done) {
             scene.transfer_function = voxcast::scene::TransferFunctionSpec {
                 preset: Some(p.clone()),
                 ..Default::default()
@@ -214,5 +226,40 @@ impl Overrides {
         }
         self.clip.apply(scene)?;
         Ok(())
+    }
+
+    /// `--preset NAME` from the first `--preset-file` that has it (else the built-in preset
+    /// of that name); `true` when a file's entry was used.
+    fn apply_preset_files(&self, scene: &mut Scene) -> Result<bool> {
+        if self.preset_file.is_empty() {
+            return Ok(false);
+        }
+        let Some(name) = &self.preset else {
+            if self.preset_files_for_list {
+                return Ok(false);
+            }
+            bail!("--preset-file: name one of its entries with --preset (`voxcast presets list FILE` lists them)");
+        };
+        for f in &self.preset_file {
+            let path = std::fs::canonicalize(f)
+                .with_context(|| format!("--preset-file {}", f.display()))?;
+            let file = voxcast::transfer::import::PresetFile::read(&path)?;
+            if file.entries.iter().any(|e| &e.name == name) {
+                scene.use_preset_file(&path, name)?;
+                return Ok(true);
+            }
+        }
+        if voxcast::transfer::preset(name).is_some() {
+            return Ok(false);
+        }
+        let files: Vec<String> = self
+            .preset_file
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect();
+        bail!(
+            "--preset {name}: no entry of that name in {} nor among the built-in presets (`voxcast presets list FILE` lists a file's entries)",
+            files.join(", ")
+        )
     }
 }

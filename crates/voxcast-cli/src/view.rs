@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use voxcast::scene::Backend;
+use voxcast::transfer::import::PresetFile;
 use voxcast_view::{BackendChoice, Viewer, ViewerConfig};
 
 use crate::overrides::Overrides;
@@ -37,7 +38,9 @@ pub struct Args {
 
 /// Runs the command: serves until the process is stopped.
 pub fn run(args: Args) -> Result<()> {
-    let opened = crate::input::open(args.input.as_deref(), args.demo, &args.overrides)?;
+    let mut overrides = args.overrides.clone();
+    overrides.preset_files_for_list = true;
+    let opened = crate::input::open(args.input.as_deref(), args.demo, &overrides)?;
     let (scene, volume) = (opened.scene, opened.volume);
     let ip = args.bind.unwrap_or(IpAddr::from([127, 0, 0, 1]));
     if ip.is_unspecified() {
@@ -52,6 +55,11 @@ pub fn run(args: Args) -> Result<()> {
     let mut config = ViewerConfig::new(scene.clone(), volume);
     config.bind = SocketAddr::new(ip, args.port);
     config.threads = args.threads;
+    config.preset_files = overrides
+        .preset_file
+        .iter()
+        .map(|f| PresetFile::read(f).with_context(|| format!("--preset-file {}", f.display())))
+        .collect::<Result<_>>()?;
     config.backend = match scene.render.backend {
         Backend::Cpu => BackendChoice::Cpu,
         Backend::Gpu => BackendChoice::Gpu,

@@ -10,6 +10,61 @@
     "cool-warm": [[0.23, 0.3, 0.75], [0.55, 0.69, 1.0], [0.87, 0.87, 0.87], [0.96, 0.6, 0.49], [0.71, 0.02, 0.15]],
     hot: [[0, 0, 0], [0.9, 0, 0], [1, 0.8, 0], [1, 1, 1]],
   };
+  // A select's options: "—", then the items without a group, then one optgroup per group
+  // (an imported file). Built with textContent: names from files are not markup.
+  function fillList(sel, items) {
+    sel.textContent = "";
+    const option = (value, text, title) => {
+      const o = document.createElement("option");
+      o.value = value;
+      o.textContent = text;
+      if (title) o.title = title;
+      return o;
+    };
+    sel.append(option("", "—"));
+    const groups = new Map();
+    for (const it of items) {
+      const o = option(it.name, it.name, it.title);
+      if (!it.group) {
+        sel.append(o);
+        continue;
+      }
+      if (!groups.has(it.group)) {
+        const g = document.createElement("optgroup");
+        g.label = it.group;
+        groups.set(it.group, g);
+        sel.append(g);
+      }
+      groups.get(it.group).append(o);
+    }
+  }
+  // The built-in colour maps, then the imported ones (ParaView's, from --preset-file).
+  function colormapList() {
+    const own = Object.keys(COLORMAPS).map((name) => ({ name }));
+    const imported = (hello.colormaps || []).filter((m) => !COLORMAPS[m.name]);
+    return own.concat(imported.map((m) => ({ name: m.name, group: m.source })));
+  }
+  // A colour map as (t in [0, 1], colour) stops: built-in maps are evenly spaced colours,
+  // imported ones carry their positions.
+  function colormapStops(name) {
+    const own = COLORMAPS[name];
+    if (own) return own.map((c, i) => [i / (own.length - 1), c]);
+    const m = (hello.colormaps || []).find((q) => q.name === name);
+    return m ? m.points : [[0, [0, 0, 0]], [1, [1, 1, 1]]];
+  }
+  // An imported Slicer preset brings its lighting and interpolation, as choosing it in
+  // Slicer does; the controls follow.
+  function presetLighting(p) {
+    if (!p || !p.shading) return;
+    const sh = state.render.shading;
+    for (const k of ["enabled", "ambient", "diffuse", "specular", "shininess"]) sh[k] = p.shading[k];
+    $("shading").checked = sh.enabled;
+    for (const k of ["ambient", "diffuse", "specular"]) $(k).value = sh[k];
+    if (p.interpolation) {
+      state.render.interpolation = p.interpolation;
+      $("interpolation").value = p.interpolation;
+    }
+  }
   const tfPad = 6;
   function tfXY(canvas, x, a) {
     return [tfPad + x * (canvas.width - 2 * tfPad), canvas.height - tfPad - a * (canvas.height - 2 * tfPad)];

@@ -475,11 +475,12 @@
       requestRender(false);
     });
     const preset = $("preset");
-    preset.innerHTML = '<option value="">—</option>' + hello.presets.map((p) => `<option title="${p.description}">${p.name}</option>`).join("");
+    fillList(preset, hello.presets.map((p) => ({ name: p.name, title: p.description, group: p.source })));
     preset.value = start.transfer_function.preset || "";
     preset.addEventListener("change", () => {
       if (!preset.value) return;
       baseTf = explicitTf({ preset: preset.value });
+      presetLighting(hello.presets.find((p) => p.name === preset.value));
       shift = 0;
       $("shift").value = 0;
       $("shift-out").textContent = "0";
@@ -487,15 +488,15 @@
       applyTf();
     });
     const cm = $("colormap");
-    cm.innerHTML = '<option value="">—</option>' + Object.keys(COLORMAPS).map((n) => `<option>${n}</option>`).join("");
+    fillList(cm, colormapList());
     cm.addEventListener("change", () => {
       if (!cm.value) return;
-      const stops = COLORMAPS[cm.value];
+      const stops = colormapStops(cm.value);
       // The map spans the opacity curve's extent (or the whole range without one).
       const xs = baseTf.opacity.filter(([, a]) => a > 0).map(([p]) => toX(p));
       const x0 = xs.length ? Math.max(0, Math.min(...xs) - 0.02) : 0;
       const x1 = xs.length ? Math.min(1, Math.max(...xs) + 0.02) : 1;
-      baseTf.color = stops.map((c, i) => [fromX(x0 + ((x1 - x0) * i) / (stops.length - 1)), c]);
+      baseTf.color = stops.map(([t, c]) => [fromX(x0 + (x1 - x0) * t), c]);
       applyTf();
     });
     bind("shift", () => {}, (e) => {

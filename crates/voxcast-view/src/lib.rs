@@ -7,6 +7,7 @@ pub mod assets;
 pub mod engine;
 pub mod guard;
 pub mod histogram;
+mod imported;
 pub mod progressive;
 pub mod protocol;
 pub mod server;

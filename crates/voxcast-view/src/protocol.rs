@@ -149,6 +149,13 @@ fn check_view(view: &ViewState, limits: &Limits) -> Result<(), String> {
         ));
     }
     let tf = &view.transfer_function;
+    if tf.preset_file.is_some() || tf.colormap.is_some() {
+        return Err(
+            "transfer_function: the page sends points, not files (preset_file, colormap): \
+             give preset files to `voxcast view --preset-file`"
+                .into(),
+        );
+    }
     let counts = [
         tf.opacity.as_ref().map_or(0, Vec::len),
         tf.color.as_ref().map_or(0, Vec::len),
@@ -263,6 +270,20 @@ mod tests {
             (
                 &view_json(64, 0.5).replace(r#""camera":{}"#, r#""camera":{"zoom":2}"#),
                 "unknown field",
+            ),
+            (
+                &view_json(64, 0.5).replace(
+                    r#"{"preset":"grayscale"}"#,
+                    r#"{"preset":"CT-Bone","preset_file":"/etc/passwd"}"#,
+                ),
+                "not files",
+            ),
+            (
+                &view_json(64, 0.5).replace(
+                    r#"{"preset":"grayscale"}"#,
+                    r#"{"preset":"grayscale","colormap":{"file":"/etc/passwd","name":"x"}}"#,
+                ),
+                "not files",
             ),
         ];
         for (text, reason) in cases {

@@ -17,6 +17,8 @@ use axum::Router;
 use serde_json::json;
 use voxcast::{Scene, Volume};
 
+use voxcast::transfer::import::PresetFile;
+
 use crate::engine::BackendChoice;
 use crate::guard::{self, Token};
 use crate::protocol::{Limits, ViewState};
@@ -40,6 +42,9 @@ pub struct ViewerConfig {
     pub target_ms: f64,
     /// Milliseconds without input before the full-quality frame.
     pub settle_ms: u64,
+    /// Preset files (3D Slicer, ParaView) whose entries join the page's preset and
+    /// colour-map lists.
+    pub preset_files: Vec<PresetFile>,
 }
 
 impl ViewerConfig {
@@ -55,6 +60,7 @@ impl ViewerConfig {
             limits: Limits::default(),
             target_ms: 35.0,
             settle_ms: 120,
+            preset_files: Vec::new(),
         }
     }
 }
@@ -97,8 +103,7 @@ impl Shared {
         scene.render.backend = self.scene.render.backend;
         scene.validate().map_err(|e| e.to_string())?;
         scene
-            .transfer_function
-            .resolve()
+            .resolve_transfer_function()
             .map_err(|e| e.to_string())?;
         Ok(scene)
     }
@@ -131,7 +136,10 @@ impl Viewer {
         let token = Token::generate()?;
         let mut scene = config.scene;
         absolute_volume_path(&mut scene);
-        let hello = hello(&scene, &config.volume, &config.limits).to_string();
+        crate::imported::explicit_transfer_function(&mut scene)?;
+        let mut hello = hello(&scene, &config.volume, &config.limits);
+        crate::imported::add_to_hello(&mut hello, &config.preset_files);
+        let hello = hello.to_string();
         let shared = Arc::new(Shared {
             hosts: guard::allowed_hosts(addr),
             page: assets::page(),
