@@ -278,3 +278,64 @@ fn slicers_ct_presets_render_the_chest_ct_as_their_golden_images() {
         );
     }
 }
+
+/// Mean of the pixels' RGB means where `mask` holds.
+fn mean_where(pixels: &[u8], mask: &[bool]) -> f64 {
+    let (sum, n) = pixels
+        .chunks(3)
+        .zip(mask)
+        .filter(|(_, &m)| m)
+        .fold((0.0, 0usize), |(s, n), (p, _)| {
+            (s + (p[0] as f64 + p[1] as f64 + p[2] as f64) / 3.0, n + 1)
+        });
+    assert!(n > 100, "{n} pixels in the mask");
+    sum / n as f64
+}
+
+#[test]
+fn the_bone_presets_show_the_bones_through_the_soft_tissue_and_soft_tissue_does_not() {
+    let Some(presets) = chest_ct_and_presets() else {
+        return;
+    };
+    let dir = folder("anatomy");
+    // Which rays cross bone: a step at 300 HU, opaque white above it.
+    let scene = dir.join("bone-rays.json");
+    let text = serde_json::json!({
+        "volume": {"fetch": "ct-chest", "source": "example_ct.nii.gz"},
+        "transfer_function": {"space": "data", "opacity": [[299, 0], [300, 1]], "color": [[0, [1, 1, 1]]]},
+        "camera": {"view": "anterior", "distance_factor": 1.6},
+        "image": {"width": 128, "height": 128, "background": [0, 0, 0], "composite_background": true},
+        "render": {"step": 0.5}
+    });
+    std::fs::write(&scene, text.to_string()).unwrap();
+    let out = dir.join("bone-rays.png");
+    ok(&voxcast(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--threads",
+        "2",
+        "-o",
+        out.to_str().unwrap(),
+    ]));
+    let bone: Vec<bool> = read_png(&out).3.chunks(3).map(|p| p[0] > 128).collect();
+    let soft = render_ct(&dir, &presets, "CT-Soft-Tissue").3;
+    // The body: where CT-Soft-Tissue's opaque skin is.
+    let body: Vec<bool> = soft.chunks(3).map(|p| p.iter().any(|&c| c > 8)).collect();
+    let inside =
+        |b: bool| -> Vec<bool> { body.iter().zip(&bone).map(|(&m, &k)| m && k == b).collect() };
+    let (over_bone, beside_bone) = (inside(true), inside(false));
+    // How much brighter the image is over the bones than over the rest of the body.
+    let contrast = |px: &[u8]| mean_where(px, &over_bone) / mean_where(px, &beside_bone);
+    let soft_contrast = contrast(&soft);
+    for name in ["CT-Bone", "CT-Chest-Contrast-Enhanced"] {
+        let c = contrast(&render_ct(&dir, &presets, name).3);
+        assert!(
+            c > 1.5 && c > 1.3 * soft_contrast,
+            "{name}: bone/tissue brightness {c:.2} (CT-Soft-Tissue {soft_contrast:.2}): the bones should show through"
+        );
+    }
+    assert!(
+        soft_contrast < 1.4,
+        "CT-Soft-Tissue: bone/tissue brightness {soft_contrast:.2}: an opaque skin should hide the bones"
+    );
+}
