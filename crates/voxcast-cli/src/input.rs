@@ -129,6 +129,11 @@ pub fn open(path: Option<&Path>, demo: bool, overrides: &Overrides) -> Result<Op
     scene
         .validate()
         .context("after the command-line overrides")?;
+    let volume = if overrides.labels.reads_file() {
+        Arc::new(scene.attach_labels((*volume).clone(), &crate::read_volume_file)?)
+    } else {
+        volume
+    };
     Ok(Opened {
         scene,
         volume,

@@ -10,6 +10,7 @@ mod generate;
 mod histogram2d;
 mod info;
 mod input;
+mod label_flags;
 mod overrides;
 mod progress;
 mod render;
@@ -93,7 +94,7 @@ pub(crate) fn load_store_level(path: &Path) -> voxcast::Result<Volume> {
 }
 
 /// Reads a volume file (every format of `voxcast-io`), printing its warnings.
-fn read_volume_file(path: &Path) -> voxcast::Result<Volume> {
+pub(crate) fn read_volume_file(path: &Path) -> voxcast::Result<Volume> {
     if voxcast_zarr::is_store(path) {
         return load_store_level(path);
     }

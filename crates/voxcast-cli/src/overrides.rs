@@ -91,6 +91,9 @@ pub struct Overrides {
     /// Clipping: crop box and planes.
     #[command(flatten)]
     pub clip: crate::clip_flags::ClipFlags,
+    /// Label maps.
+    #[command(flatten)]
+    pub labels: crate::label_flags::LabelFlags,
 }
 
 /// Parses a scene-schema name (`"mip"`) into the engine's enum, naming the flag on error.
@@ -213,6 +216,7 @@ impl Overrides {
                 voxcast::scene::Acceleration::parse(a).with_context(|| format!("--accel {a}"))?;
         }
         self.clip.apply(scene)?;
+        self.labels.apply(scene)?;
         Ok(())
     }
 }

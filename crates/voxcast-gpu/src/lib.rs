@@ -11,6 +11,7 @@ mod bricks;
 mod clip;
 mod context;
 mod error;
+mod labels;
 mod params;
 mod renderer;
 mod shader;

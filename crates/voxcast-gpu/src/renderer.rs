@@ -53,6 +53,7 @@ pub struct GpuRenderer {
     sampler: wgpu::Sampler,
     tables: wgpu::Buffer,
     occupancy: wgpu::Buffer,
+    labels: crate::labels::LabelUpload,
     uniforms: Vec<wgpu::Buffer>,
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::ComputePipeline,
@@ -114,7 +115,8 @@ impl GpuRenderer {
             contents: bytemuck::cast_slice(&occupancy_words(&cpu)),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         });
-        device_bytes += tables.size() as usize + occupancy.size() as usize;
+        let labels = crate::labels::upload(&ctx, &cpu, &plan);
+        device_bytes += tables.size() as usize + occupancy.size() as usize + labels.bytes;
         let uniforms = plan
             .bricks
             .iter()
@@ -144,6 +146,7 @@ impl GpuRenderer {
             sampler,
             tables,
             occupancy,
+            labels,
             uniforms,
             layout,
             pipeline,
@@ -218,6 +221,11 @@ impl GpuRenderer {
             &self.occupancy,
             0,
             bytemuck::cast_slice(&occupancy_words(&self.cpu)),
+        );
+        queue.write_buffer(
+            &self.labels.table,
+            0,
+            bytemuck::cast_slice(&crate::labels::table_entries(&self.cpu)),
         );
         let config = shader_config(&self.cpu, &self.plan, self.texel);
         if config != self.config {
@@ -504,6 +512,8 @@ impl GpuRenderer {
                     colour.as_entire_binding(),
                     aux.as_entire_binding(),
                     counts.as_entire_binding(),
+                    wgpu::BindingResource::TextureView(&self.labels.textures[b]),
+                    self.labels.table.as_entire_binding(),
                 ];
                 let entries: Vec<wgpu::BindGroupEntry> = entries
                     .into_iter()
@@ -557,7 +567,10 @@ fn shader_config(cpu: &Renderer, plan: &BrickPlan, texel: TexelFormat) -> Shader
     };
     let shininess = integ.shader.map_or(0.0, |s| s.shininess);
     let composite = r.mode == Mode::Composite;
+    let (labels, label_nearest) = crate::labels::label_config(cpu);
     ShaderConfig {
+        labels,
+        label_nearest,
         mode,
         filter,
         hw_filter: texel.filterable,
@@ -651,6 +664,7 @@ fn bind_group_layout(device: &wgpu::Device, filterable: bool) -> wgpu::BindGroup
         },
         count: None,
     };
+    let label_entries = crate::labels::layout_entries();
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("raycast"),
         entries: &[
@@ -690,6 +704,8 @@ fn bind_group_layout(device: &wgpu::Device, filterable: bool) -> wgpu::BindGroup
             storage(6, false),
             storage(7, false),
             storage(8, false),
+            label_entries[0],
+            label_entries[1],
         ],
     })
 }

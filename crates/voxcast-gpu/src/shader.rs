@@ -26,12 +26,18 @@ pub(crate) struct ShaderConfig {
     pub directional: bool,
     pub integral_shininess: bool,
     pub bisection: bool,
+    /// Label maps: 0 none, 1 labels, 2 colorize, 3 outline.
+    pub labels: u32,
+    /// Labels by nearest grid point (else the largest interpolated indicator).
+    pub label_nearest: bool,
 }
 
 /// Parameters, bindings, reconstruction, classification and shading.
 const FIELD: &str = include_str!("shaders/field.wgsl");
 /// Rays, the sample lattice, the integrators and the entry point.
 const RAYCAST: &str = include_str!("shaders/raycast.wgsl");
+/// Label maps: classification by label and its shading.
+const LABELS: &str = include_str!("shaders/labels.wgsl");
 
 impl ShaderConfig {
     /// The full WGSL source.
@@ -43,6 +49,7 @@ impl ShaderConfig {
         u("MODE", self.mode);
         u("FILTER", self.filter);
         u("CLASSIFICATION", self.classification);
+        u("LABELS", self.labels);
         let flags = [
             ("HW_FILTER", self.hw_filter),
             ("BACK_TO_FRONT", self.back_to_front),
@@ -56,11 +63,13 @@ impl ShaderConfig {
             ("DIRECTIONAL", self.directional),
             ("INTEGRAL_SHININESS", self.integral_shininess),
             ("REFINE_BISECTION", self.bisection),
+            ("LABEL_NEAREST", self.label_nearest),
         ];
         for (name, on) in flags {
             let _ = writeln!(s, "const {name}: bool = {on};");
         }
         s.push_str(FIELD);
+        s.push_str(LABELS);
         s.push_str(RAYCAST);
         s
     }
@@ -95,6 +104,9 @@ mod tests {
                             directional: bits & 2 != 0,
                             integral_shininess: bits & 1 != 0,
                             bisection: bits & 4 != 0,
+                            // Label modes only composite; each one with both ways to classify.
+                            labels: if mode == 0 { bits % 4 } else { 0 },
+                            label_nearest: bits & 8 != 0,
                         };
                         let module = naga::front::wgsl::parse_str(&c.source())
                             .unwrap_or_else(|e| panic!("{c:?}: {}", e.emit_to_string(&c.source())));

@@ -181,6 +181,29 @@ impl NativeVolume {
         })
     }
 
+    /// The same voxels with a label map: a C-contiguous 3-D integer array [z, y, x] of the
+    /// volume's shape (uint8/uint16 shared without a copy; other integer types converted).
+    fn with_labels(&self, py: Python<'_>, array: &Bound<'_, PyAny>) -> PyResult<NativeVolume> {
+        let (data, _, shape) = view_array(array).map_err(|_| {
+            PyValueError::new_err(
+                "labels: expected a 3-D numpy array of integer label ids (uint8 or uint16, or any integer type holding 0..65535)",
+            )
+        })?;
+        let dims = [shape[2], shape[1], shape[0]];
+        let volume = (*self.volume).clone();
+        let volume = py
+            .detach(move || {
+                let map = voxcast::label::LabelMap::from_voxels(&data, dims, "labels")?;
+                volume.with_labels(Arc::new(map))
+            })
+            .map_err(to_py)?;
+        Ok(NativeVolume {
+            volume: Arc::new(volume),
+            data_ptr: self.data_ptr,
+            is_view: self.is_view,
+        })
+    }
+
     /// `direction[a]`: the world (LPS) unit vector of grid axis a (i, j, k).
     #[getter]
     fn direction(&self) -> [[f64; 3]; 3] {
@@ -332,6 +355,7 @@ fn synthetic_volume(py: Python<'_>, volume_spec_json: &str) -> PyResult<NativeVo
         camera: Default::default(),
         image: ImageSpec::default(),
         render: RenderSpec::default(),
+        labels: None,
         base_dir: None,
     };
     scene.validate().map_err(to_py)?;

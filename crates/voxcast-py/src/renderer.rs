@@ -187,7 +187,17 @@ impl NativeRenderer {
         threads: usize,
     ) -> PyResult<NativeRenderer> {
         let scene = parse_scene(scene_json)?;
-        let volume = volume.volume.clone();
+        let volume = match volume.volume.labels() {
+            // A label file the volume does not carry yet: read it as `voxcast render` does.
+            None if scene.labels_path().is_some() => {
+                let read = |p: &std::path::Path| {
+                    voxcast_io::read(p, &voxcast_io::ReadOptions::default()).map(|f| f.volume)
+                };
+                let v = (*volume.volume).clone();
+                std::sync::Arc::new(py.detach(|| scene.attach_labels(v, &read)).map_err(to_py)?)
+            }
+            _ => volume.volume.clone(),
+        };
         let wants_gpu = scene.render.backend == voxcast::scene::Backend::Gpu;
         let (opened, notes) = py.detach(move || {
             let mut notes = Vec::new();

@@ -16,6 +16,7 @@ pub mod huge_pages;
 pub mod image;
 pub mod integrate;
 pub mod interval;
+pub mod label;
 pub mod material;
 pub mod render;
 pub mod sample;

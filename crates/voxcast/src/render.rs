@@ -98,6 +98,8 @@ pub struct Renderer {
     pool: rayon::ThreadPool,
     /// The brick cache, for a renderer whose voxels are read on demand (`render/bricked.rs`).
     bricks: Option<bricked::Bricks>,
+    /// The label map and its styles, when the scene draws one.
+    labels: Option<crate::label::LabelState>,
 }
 
 impl Renderer {
@@ -134,9 +136,10 @@ impl Renderer {
         let coefficients = (scene.render.interpolation == Interpolation::Tricubic).then(|| {
             pool.install(|| with_voxels!(volume.data(), |v| prefilter_bspline(v, grid.dims)))
         });
-        let tf = scene.transfer_function.resolve()?;
+        let tf = scene.render_transfer_function()?;
         let (lut, display_lut, preintegrated, gradient_opacity) = tables(scene, &volume, &tf);
         let camera = place_camera(scene, &volume)?;
+        let labels = crate::label::LabelState::resolve(scene, &volume)?;
         let mut renderer = Renderer {
             volume,
             coefficients,
@@ -154,6 +157,7 @@ impl Renderer {
             packets: packets_enabled(),
             pool,
             bricks: None,
+            labels,
         };
         renderer.skipping = renderer.build_skipping();
         if scene.render.acceleration.parc {
@@ -172,6 +176,7 @@ impl Renderer {
     fn build_pyramid(&self) -> Option<(Pyramid, PyramidClass)> {
         let r = &self.scene.render;
         if self.bricks.is_some()
+            || self.labels.is_some()
             || !r.acceleration.lossy()
             || r.mode != Mode::Composite
             || r.compositing != crate::scene::Compositing::FrontToBack
@@ -239,10 +244,14 @@ impl Renderer {
             _ => Visibility::Opacity(&self.lut),
         };
         let dims = self.volume.grid().dims;
-        let occupancy = self
-            .pool
-            .install(|| Occupancy::build(cells, visibility))
-            .with_cell_mask(dims);
+        let occupancy = self.pool.install(|| {
+            let occupancy = Occupancy::build(cells, visibility);
+            match &self.labels {
+                Some(l) => l.occupancy(occupancy),
+                None => occupancy,
+            }
+        });
+        let occupancy = occupancy.with_cell_mask(dims);
         if r.acceleration.proximity {
             occupancy.with_distances()
         } else {
@@ -304,7 +313,7 @@ impl Renderer {
         let mut scene = self.scene.clone();
         scene.transfer_function = spec;
         scene.validate()?;
-        self.tf = scene.transfer_function.resolve()?;
+        self.tf = scene.render_transfer_function()?;
         self.scene = scene;
         self.reclassify();
         Ok(())
@@ -319,6 +328,9 @@ impl Renderer {
         self.display_lut = display_lut;
         self.preintegrated = preintegrated;
         self.gradient_opacity = gradient_opacity;
+        if let Some(l) = &mut self.labels {
+            l.restep(self.scene.render.step);
+        }
     }
 
     /// Rebuilds what depends on the classification (tables, occupancy, PARC boxes, the
@@ -438,7 +450,8 @@ impl Renderer {
         });
         let tables = (self.lut.len() + self.display_lut.len()) * 16
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
-            + self.gradient_opacity.as_ref().map_or(0, |_| 1024 * 4);
+            + self.gradient_opacity.as_ref().map_or(0, |_| 1024 * 4)
+            + self.labels.as_ref().map_or(0, |l| l.table_bytes());
         let (w, h) = (self.camera.width as usize, self.camera.height as usize);
         vec![
             (
@@ -638,6 +651,10 @@ impl Renderer {
                 _ => None,
             },
             extremes: self.extremes.as_ref().map(|e| &e.1),
+            labels: self
+                .labels
+                .as_ref()
+                .map(|l| l.rays((r.step / self.tf.unit_distance) as f32, grid.spacing)),
             lossy: self.pyramid.as_ref().map(|(pyramid, class)| {
                 let a = &r.acceleration;
                 let on = |flag: bool, v: f64| if flag { v as f32 } else { 0.0 };

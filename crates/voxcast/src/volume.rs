@@ -369,6 +369,8 @@ pub struct Volume {
     data: VoxelData,
     range: ValueRange,
     non_finite: usize,
+    /// The label map on this grid, when the scene gives one (see [`crate::label`]).
+    labels: Option<Arc<crate::label::LabelMap>>,
 }
 
 impl fmt::Debug for Volume {
@@ -406,6 +408,7 @@ impl Volume {
             data,
             range,
             non_finite,
+            labels: None,
         })
     }
 
@@ -443,6 +446,7 @@ impl Volume {
             data,
             range,
             non_finite: 0,
+            labels: None,
         })
     }
 
@@ -473,6 +477,27 @@ impl Volume {
         }
         self.grid = grid;
         Ok(self)
+    }
+
+    /// The volume with `labels` as its label map; the map's grid must be this one's.
+    pub fn with_labels(mut self, labels: Arc<crate::label::LabelMap>) -> Result<Volume> {
+        if labels.dims() != self.grid.dims {
+            return Err(Error::invalid(
+                "labels.source",
+                format!(
+                    "the label grid {:?} does not match the volume's {:?}",
+                    labels.dims(),
+                    self.grid.dims
+                ),
+            ));
+        }
+        self.labels = Some(labels);
+        Ok(self)
+    }
+
+    /// The label map on this grid, if any.
+    pub fn labels(&self) -> Option<&Arc<crate::label::LabelMap>> {
+        self.labels.as_ref()
     }
 
     /// The typed voxels.

@@ -308,8 +308,12 @@ fn powi(x_in: f32, n_in: u32) -> f32 {
 }
 
 fn shade(c: vec4f, g: vec3f) -> vec4f {
+    return shade_min(c, g, P.extent.w);
+}
+
+// Blinn-Phong with gradients shorter than min_gradient left unshaded.
+fn shade_min(c: vec4f, g: vec3f, min_gradient: f32) -> vec4f {
     let len_sq = dot(g, g);
-    let min_gradient = P.extent.w;
     if !(len_sq > min_gradient * min_gradient) {
         return c;
     }

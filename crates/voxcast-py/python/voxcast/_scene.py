@@ -53,6 +53,34 @@ def _shading_dict(shading: Any) -> Dict[str, Any]:
     raise TypeError(f"shading must be True/False or a dict of {', '.join(SHADING_KEYS)}, not {type(shading).__name__}")
 
 
+def _labels_section(labels: Any, volume: Volume) -> Tuple[Optional[Dict[str, Any]], Optional[np.ndarray]]:
+    """The scene's ``labels`` section and the label array, from what ``labels=`` was given."""
+    if labels is None:
+        return None, None
+    if isinstance(labels, np.ndarray):
+        labels = {"array": labels}
+    elif isinstance(labels, (str, os.PathLike)):
+        labels = {"source": labels}
+    if not isinstance(labels, dict):
+        raise TypeError(
+            f"labels must be a label file's path, a numpy array or a dict of the scene's labels key, not {type(labels).__name__}"
+        )
+    section = dict(labels)
+    array = section.pop("array", None)
+    if array is not None:
+        if "source" in section:
+            raise ValueError("labels: give either source (a file) or array, not both")
+        array = np.asarray(array)
+        if array.shape != volume.shape:
+            raise ValueError(f"labels: the array's shape {array.shape} is not the volume's {volume.shape}")
+        if array.dtype.kind not in "ui":
+            raise ValueError(f"labels: label ids must be integers, not {array.dtype}")
+        array = np.ascontiguousarray(array)
+    elif "source" in section and "fetch" not in section:
+        section["source"] = str(Path(os.fspath(section["source"])).resolve())
+    return section, array
+
+
 def _normalize(d: Dict[str, Any]) -> Dict[str, Any]:
     """The scene checked by the engine, with every default filled in."""
     return json.loads(_native.normalize_scene(json.dumps(d)))
@@ -132,10 +160,11 @@ class Scene:
         beta_threshold: Optional[float] = None,
         backend: Optional[str] = None,
         clip: Optional[Dict[str, Any]] = None,
+        labels: Optional[Any] = None,
         **unknown: Any,
     ) -> None:
         if unknown:
-            known = ", ".join(IMAGE_KEYS + RENDER_KEYS + ("camera", "shading"))
+            known = ", ".join(IMAGE_KEYS + RENDER_KEYS + ("camera", "shading", "labels"))
             raise TypeError(f"Scene() got an unknown option '{next(iter(unknown))}' (scene options: {known})")
         given = dict(
             width=width, height=height, background=background, composite_background=composite_background,
@@ -159,12 +188,16 @@ class Scene:
         }
         if shading is not None:
             d["render"]["shading"] = _shading_dict(shading)
+        section, label_array = _labels_section(labels, self._volume)
+        if section is not None:
+            d["labels"] = section
         for k, v in options.items():
             if k in IMAGE_KEYS:
                 d["image"][k] = list(v) if k == "background" else v
             else:
                 d["render"][k] = v
         self._init(_normalize(d), self._volume)
+        self._label_array = label_array
         self._auto_tf = auto_tf
         self._check_camera()
 
@@ -174,6 +207,8 @@ class Scene:
         self._lock = threading.Lock()
         self._cache: Optional[Tuple[Tuple[str, int], Any]] = None
         self._auto_tf = False
+        self._label_array: Optional[np.ndarray] = None
+        self._labelled: Optional[Tuple[Tuple[int, int], Any]] = None
 
     def _check_camera(self) -> None:
         """Places the camera around the volume now, so a camera that cannot render (the eye on
@@ -274,6 +309,41 @@ class Scene:
         self._update({"camera": _camera(camera).to_dict()})
 
     @property
+    def labels(self) -> Optional[Dict[str, Any]]:
+        """The scene's ``labels`` (a copy; ``None`` without a label map). Assign a label file's
+        path, a 3-D integer numpy array of the volume's shape (uint8/uint16 shared, not copied),
+        a dict of the scene key (``mode``, ``interpolation``, ``unit_distance``, ``entries``,
+        ``default``; ``source`` a file or ``array`` a numpy array), or ``None``."""
+        section = self._d.get("labels")
+        if section is None:
+            return None
+        out = json.loads(json.dumps(section))
+        if self._label_array is not None:
+            out["source"] = ARRAY_PLACEHOLDER
+        return out
+
+    @labels.setter
+    def labels(self, labels: Any) -> None:
+        section, array = _labels_section(labels, self._volume)
+        d = json.loads(json.dumps(self._d))
+        if section is None:
+            d.pop("labels", None)
+        else:
+            d["labels"] = section
+        self._d = _normalize(d)
+        self._label_array = array
+        self._cache = None
+
+    def _native_volume(self) -> Any:
+        """The volume handed to the engine: with the label array attached when there is one."""
+        if self._label_array is None:
+            return self._volume._native
+        key = (id(self._volume._native), id(self._label_array))
+        if self._labelled is None or self._labelled[0] != key:
+            self._labelled = (key, self._volume._native.with_labels(self._label_array))
+        return self._labelled[1]
+
+    @property
     def shading(self) -> Dict[str, Any]:
         """``render.shading`` (a copy; assign True/False or a dict of its keys to change it)."""
         return dict(self._d["render"]["shading"])
@@ -312,8 +382,9 @@ class Scene:
         new = Scene.__new__(Scene)
         new._init(json.loads(json.dumps(self._d)), self._volume)
         new._auto_tf = self._auto_tf
+        new._label_array = self._label_array
         for k, v in changes.items():
-            if k in ("volume", "transfer_function", "camera", "shading") or k in RENDER_KEYS or k in IMAGE_KEYS:
+            if k in ("volume", "transfer_function", "camera", "shading", "labels") or k in RENDER_KEYS or k in IMAGE_KEYS:
                 setattr(new, k, v)
             else:
                 raise TypeError(f"replace() got an unknown option '{k}'")
@@ -325,6 +396,8 @@ class Scene:
         volume appears as ``{"source": "<array>", "spacing": [...]}``."""
         d = json.loads(json.dumps(self._d))
         d["volume"] = self._volume_section(None, None)
+        if self._label_array is not None:
+            d["labels"]["source"] = ARRAY_PLACEHOLDER
         return d
 
     def _volume_section(self, json_dir: Optional[Path], volume_file: Optional[PathLike]) -> Dict[str, Any]:
@@ -361,8 +434,15 @@ class Scene:
                 "volume_file='volume.npy' to save the voxels beside the scene, or call to_json() without a "
                 "path for the text (with \"source\": \"<array>\")"
             )
+        if path is not None and self._label_array is not None:
+            raise ValueError(
+                "this scene's labels are a numpy array, which a scene file cannot hold: save them as a "
+                "file (e.g. NRRD) and assign its path to scene.labels"
+            )
         d = json.loads(json.dumps(self._d))
         d["volume"] = self._volume_section(json_dir, volume_file)
+        if self._label_array is not None:
+            d["labels"]["source"] = ARRAY_PLACEHOLDER
         text = _native.normalize_scene(json.dumps(d))
         if path is not None:
             Path(os.fspath(path)).write_text(text + "\n", encoding="utf-8")
@@ -387,12 +467,13 @@ class Scene:
         threads = int(threads)
         if threads < 0:
             raise ValueError(f"threads must be ≥ 0 (0 = one per core), got {threads}")
-        key = (text, threads, id(self._volume._native))
+        native = self._native_volume()
+        key = (text, threads, id(native))
         with self._lock:
             cached = self._cache
         if cached is not None and cached[0] == key:
             return cached[1], d["image"]["composite_background"]
-        renderer = _native.NativeRenderer(text, self._volume._native, threads)
+        renderer = _native.NativeRenderer(text, native, threads)
         for note in renderer.notes:
             if note.startswith(("warning:", "note:")):
                 warnings.warn(f"voxcast: {note}", RuntimeWarning, stacklevel=3)

@@ -49,6 +49,7 @@ fn scene(render: RenderSpec) -> Scene {
             ..Default::default()
         },
         render,
+        labels: None,
         base_dir: None,
     }
 }

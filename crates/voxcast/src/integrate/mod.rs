@@ -6,6 +6,7 @@
 
 mod composite;
 mod isosurface;
+mod label;
 mod lossy;
 mod packet;
 mod projection;
@@ -156,6 +157,8 @@ pub struct Integrator<'a> {
     /// MIP / MinIP block thresholds under `display_lut`: projections pass over the blocks
     /// that cannot change the pixel (lossless); `None` without empty-space skipping.
     pub extremes: Option<&'a ExtremeBounds>,
+    /// The label map and its styles, when the scene draws one (composite front to back).
+    pub labels: Option<crate::label::LabelRays<'a>>,
 }
 
 /// A uniform number in [0, 1) from a ray's stream: splitmix64 of (seed, draw).
@@ -258,6 +261,9 @@ impl Integrator<'_> {
     ) -> Vec4 {
         let lattice = Lattice::new(input.length, self.step, input.offset);
         let span = input.span;
+        if let Some(labels) = &self.labels {
+            return self.composite_labels(labels, field, intervals, input, &lattice, span, samples);
+        }
         match self.mode {
             Mode::Composite => match (&self.lossy, self.compositing) {
                 // Decided once per ray: the plain loop never sees the lossy techniques.

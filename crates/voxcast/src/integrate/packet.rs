@@ -42,6 +42,7 @@ impl Integrator<'_> {
             && self.classification == Classification::Post
             && self.roulette.is_none()
             && self.lossy.is_none()
+            && self.labels.is_none()
             && self.gradient_opacity.is_none()
             // Shading through the vector Blinn-Phong, which takes integral exponents only.
             && self

@@ -85,6 +85,12 @@ impl Renderer {
     /// must be the scene's.
     pub fn new_bricked(scene: &Scene, cache: Arc<BrickCache>, threads: usize) -> Result<Renderer> {
         scene.validate()?;
+        if scene.labels.is_some() {
+            return Err(Error::invalid(
+                "labels",
+                "label maps render from a volume in memory, not from bricks",
+            ));
+        }
         if cache.filter() != scene.render.interpolation {
             return Err(Error::invalid(
                 "render.interpolation",
@@ -130,6 +136,7 @@ impl Renderer {
                 cache,
                 failure: Mutex::new(None),
             }),
+            labels: None,
         })
     }
 

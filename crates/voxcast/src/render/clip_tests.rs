@@ -30,6 +30,7 @@ fn scene(source: &str, size: usize, tf: TransferFunctionSpec, px: u32) -> Scene 
             ..Default::default()
         },
         render: RenderSpec::default(),
+        labels: None,
         base_dir: None,
     }
 }

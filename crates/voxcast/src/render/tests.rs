@@ -36,6 +36,7 @@ fn scene(
             ..Default::default()
         },
         render,
+        labels: None,
         base_dir: None,
     }
 }

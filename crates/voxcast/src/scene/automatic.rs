@@ -101,6 +101,7 @@ impl Scene {
                 ..Default::default()
             },
             render,
+            labels: None,
             base_dir: None,
         };
         AutomaticScene { scene, notes }

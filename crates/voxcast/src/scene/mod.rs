@@ -28,7 +28,8 @@ pub use automatic::{AutomaticScene, VolumeFacts};
 pub struct Scene {
     /// Where the voxels come from.
     pub volume: VolumeSpec,
-    /// Classification.
+    /// Classification (may be left out of a `labels`-mode scene, which draws no intensity).
+    #[serde(default)]
     pub transfer_function: TransferFunctionSpec,
     /// The view.
     #[serde(default)]
@@ -39,6 +40,9 @@ pub struct Scene {
     /// How rays are integrated.
     #[serde(default)]
     pub render: RenderSpec,
+    /// A label map drawn with colours per label (see [`crate::label`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub labels: Option<crate::label::LabelsSpec>,
     /// The directory relative file paths resolve against (the scene file's own).
     #[serde(skip)]
     pub base_dir: Option<PathBuf>,
@@ -507,6 +511,7 @@ impl Scene {
                 ..Default::default()
             },
             render: RenderSpec::default(),
+            labels: None,
             base_dir: None,
         };
         s.render.shading = ShadingSpec {
@@ -567,6 +572,8 @@ impl Scene {
                 read_file(&path)?
             }
         };
+        // Against the file's own geometry, before the overrides (which the labels follow).
+        let volume = self.attach_labels(volume, read_file)?;
         if v.spacing.is_none() && v.origin.is_none() {
             return Ok(volume);
         }

@@ -12,6 +12,7 @@ impl Scene {
     /// Checks every value the schema cannot: ranges, required combinations, names.
     pub fn validate(&self) -> Result<()> {
         let r = &self.render;
+        crate::label::validate_scene(self)?;
         if let Some(clip) = &r.clip {
             clip.validate()?;
         }
@@ -183,7 +184,7 @@ impl Scene {
                 "azimuth and elevation must be finite",
             ));
         }
-        self.transfer_function.resolve()?;
+        self.render_transfer_function()?;
         let v = &self.volume;
         if v.source.is_empty() {
             return Err(Error::invalid(
