@@ -39,12 +39,15 @@ impl LabelFlags {
             spec.fetch = None;
         }
         if let Some(m) = &self.label_mode {
-            spec.mode = serde_json::from_value(serde_json::Value::String(m.clone()))
-                .with_context(|| format!("--label-mode {m}: expected labels, colorize or outline"))?;
+            spec.mode = serde_json::from_value(serde_json::Value::String(m.clone())).with_context(
+                || format!("--label-mode {m}: expected labels, colorize or outline"),
+            )?;
         }
         if let Some(i) = &self.label_interpolation {
             spec.interpolation = serde_json::from_value(serde_json::Value::String(i.clone()))
-                .with_context(|| format!("--label-interpolation {i}: expected smooth or nearest"))?;
+                .with_context(|| {
+                    format!("--label-interpolation {i}: expected smooth or nearest")
+                })?;
         }
         Ok(())
     }

@@ -43,13 +43,19 @@ pub(crate) fn table_entries(cpu: &Renderer) -> Vec<[f32; 4]> {
     let mut t = Vec::with_capacity(1 + 2 * n);
     t.push([l.tf_ratio, n as f32, 0.0, 0.0]);
     t.extend(l.step_colours.iter().map(|c| c.to_array()));
-    t.extend(l.table.styles.iter().zip(&l.table.tf_colour).map(|(s, &tf)| {
-        let mut s = s.to_array();
-        if tf {
-            s[0] = -1.0;
-        }
-        s
-    }));
+    t.extend(
+        l.table
+            .styles
+            .iter()
+            .zip(&l.table.tf_colour)
+            .map(|(s, &tf)| {
+                let mut s = s.to_array();
+                if tf {
+                    s[0] = -1.0;
+                }
+                s
+            }),
+    );
     t
 }
 
@@ -105,7 +111,9 @@ fn brick_texture(
     match map.ids() {
         LabelIds::U8(v) => {
             let v = v.as_slice();
-            rows(&mut bytes, &|start, out| out.extend_from_slice(&v[start..start + w]));
+            rows(&mut bytes, &|start, out| {
+                out.extend_from_slice(&v[start..start + w])
+            });
             texture(ctx, brick.dims, wgpu::TextureFormat::R8Uint, &bytes, 1)
         }
         LabelIds::U16(v) => {
@@ -155,7 +163,10 @@ fn texture(
         },
         size,
     );
-    (texture.create_view(&Default::default()), w * h * d * texel_bytes)
+    (
+        texture.create_view(&Default::default()),
+        w * h * d * texel_bytes,
+    )
 }
 
 /// The layout entries of bindings 9 (ids) and 10 (table).

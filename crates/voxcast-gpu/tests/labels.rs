@@ -29,7 +29,11 @@ fn context(options: GpuOptions) -> Option<Arc<GpuContext>> {
 /// Three overlapping labelled balls (u16 ids, one above 255) over a smooth intensity.
 fn volume() -> Arc<Volume> {
     let n = 40;
-    let balls = [([14.0, 16.0, 20.0], 9.0, 1u16), ([25.0, 22.0, 18.0], 8.0, 300), ([20.0, 28.0, 24.0], 7.0, 2)];
+    let balls = [
+        ([14.0, 16.0, 20.0], 9.0, 1u16),
+        ([25.0, 22.0, 18.0], 8.0, 300),
+        ([20.0, 28.0, 24.0], 7.0, 2),
+    ];
     let mut ids = vec![0u16; n * n * n];
     let mut values = vec![0.0f32; n * n * n];
     for k in 0..n {
@@ -37,7 +41,8 @@ fn volume() -> Arc<Volume> {
             for i in 0..n {
                 let at = i + n * (j + n * k);
                 let p = [i as f32, j as f32, k as f32];
-                let r = ((p[0] - 20.0).powi(2) + (p[1] - 20.0).powi(2) + (p[2] - 20.0).powi(2)).sqrt();
+                let r =
+                    ((p[0] - 20.0).powi(2) + (p[1] - 20.0).powi(2) + (p[2] - 20.0).powi(2)).sqrt();
                 values[at] = (200.0 - 12.0 * r).max(0.0);
                 for &(c, radius, id) in &balls {
                     let d2: f32 = (0..3).map(|a| (p[a] - c[a]).powi(2)).sum();
@@ -51,7 +56,12 @@ fn volume() -> Arc<Volume> {
     let grid = Grid::new([n; 3], [1.0, 1.0, 1.2], [0.0; 3]).unwrap();
     let data = voxcast::VoxelData::U16(voxcast::Voxels::from_vec(ids));
     let map = LabelMap::from_voxels(&data, [n; 3], "labels").unwrap();
-    Arc::new(Volume::from_vec(grid, values).unwrap().with_labels(Arc::new(map)).unwrap())
+    Arc::new(
+        Volume::from_vec(grid, values)
+            .unwrap()
+            .with_labels(Arc::new(map))
+            .unwrap(),
+    )
 }
 
 fn scene(mode: &str, interpolation: &str) -> Scene {
@@ -95,13 +105,22 @@ fn every_label_mode_matches_the_cpu() {
                 if !skipping {
                     s.render.acceleration = Acceleration::NONE;
                 }
-                let cpu = Renderer::new(&s, volume.clone(), 0).unwrap().render(None).image;
+                let cpu = Renderer::new(&s, volume.clone(), 0)
+                    .unwrap()
+                    .render(None)
+                    .image;
                 let mut gpu = GpuRenderer::new(ctx.clone(), &s, volume.clone()).expect("gpu");
                 let gpu = gpu.render().expect("frame").image;
                 let (p, off) = compare(&gpu, &cpu);
-                eprintln!("{mode} {interpolation} skipping {skipping}: PSNR {p:.1} dB, {:.2}% off", off * 100.0);
+                eprintln!(
+                    "{mode} {interpolation} skipping {skipping}: PSNR {p:.1} dB, {:.2}% off",
+                    off * 100.0
+                );
                 assert!(cpu.pixels.iter().any(|c| c.w > 0.2), "{mode}: empty");
-                assert!(p >= 40.0 && off < 0.01, "{mode} {interpolation}: PSNR {p:.1}, {off}");
+                assert!(
+                    p >= 40.0 && off < 0.01,
+                    "{mode} {interpolation}: PSNR {p:.1}, {off}"
+                );
             }
         }
     }
@@ -117,7 +136,10 @@ fn labels_render_across_bricks() {
     };
     let volume = volume();
     let s = scene("labels", "smooth");
-    let cpu = Renderer::new(&s, volume.clone(), 0).unwrap().render(None).image;
+    let cpu = Renderer::new(&s, volume.clone(), 0)
+        .unwrap()
+        .render(None)
+        .image;
     let mut gpu = GpuRenderer::new(ctx, &s, volume).expect("gpu");
     assert!(gpu.bricks().is_bricked());
     let gpu = gpu.render().expect("frame").image;

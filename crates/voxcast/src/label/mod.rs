@@ -48,21 +48,22 @@ impl LabelState {
         let Some(spec) = &scene.labels else {
             return Ok(None);
         };
-        let map =
-            match (volume.labels(), &spec.source) {
-                (Some(m), _) => m.clone(),
-                (None, None) => Arc::new(LabelMap::from_voxels(
-                    volume.data(),
-                    volume.grid().dims,
-                    "volume.source (the label map, as labels.source is absent)",
-                )?),
-                (None, Some(s)) => return Err(Error::invalid(
+        let map = match (volume.labels(), &spec.source) {
+            (Some(m), _) => m.clone(),
+            (None, None) => Arc::new(LabelMap::from_voxels(
+                volume.data(),
+                volume.grid().dims,
+                "volume.source (the label map, as labels.source is absent)",
+            )?),
+            (None, Some(s)) => {
+                return Err(Error::invalid(
                     "labels.source",
                     format!(
                         "'{s}' was not loaded with the volume (load it with Scene::load_volume)"
                     ),
-                )),
-            };
+                ))
+            }
+        };
         let table = LabelTable::new(spec, &map)?;
         let step_colours = table.step_colours((scene.render.step / table.unit_distance) as f32);
         Ok(Some(LabelState {
