@@ -32,6 +32,11 @@ fn example(image: &str, label: &str) -> Option<(Scene, Arc<Volume>)> {
     scene.image.width = 128;
     scene.image.height = 128;
     scene.image.composite_background = false;
+    if image.starts_with("breast") {
+        // The breast MR's values span 6..248: the brain's ramp (from 250) would hide it all.
+        scene.transfer_function.opacity =
+            Some(vec![(0.0, 0.0), (40.0, 0.0), (120.0, 0.1), (248.0, 0.3)]);
+    }
     let volume = scene.load_volume(&read).unwrap();
     Some((scene, Arc::new(volume)))
 }
