@@ -51,11 +51,14 @@ pub fn run(args: Args) -> Result<()> {
         return crate::store::info(p, args.json);
     }
     let kind = crate::input::kind(args.path.as_deref(), args.demo)?;
+    // A scene's 2D transfer function is drawn over its --histogram2d.
+    let mut scene_for_plot = None;
     let (volume, source, format, orientation, affine, warnings, modality) = if kind
         != crate::input::Kind::Volume
     {
         let opened = crate::input::open(args.path.as_deref(), args.demo, &Overrides::default())?;
         let (scene, volume) = (opened.scene, opened.volume);
+        scene_for_plot = Some(scene.clone());
         let g = *volume.grid();
         let affine = voxcast_io::affine_lps(&g);
         let orientation = voxcast_io::orientation_words(&g);
@@ -90,13 +93,24 @@ pub fn run(args: Args) -> Result<()> {
     let mean = voxcast::volume::mean(&volume);
     let hist = histogram(&volume, 16);
     let joint = match &args.histogram2d {
-        Some(out) => Some(crate::histogram2d::write(&volume, out)?),
+        Some(out) => Some(crate::histogram2d::write(
+            &volume,
+            out,
+            scene_for_plot.as_ref(),
+        )?),
         None => None,
     };
     if let (Some(j), false) = (&joint, args.json) {
         println!(
-            "histogram2d: {}×{} bins, value {}..{} across, gradient magnitude 0..{} up",
-            j.value_bins, j.gradient_bins, j.values.min, j.values.max, j.max_gradient
+            "histogram2d: {}×{} bins, value {}..{} across, gradient magnitude 0..{} up \
+             (data units per world unit; 0..{} in normalized units per voxel, \
+             transfer_function.two_d's for space normalized)",
+            j.value_bins,
+            j.gradient_bins,
+            j.values.min,
+            j.values.max,
+            j.max_gradient,
+            j.max_gradient * g.voxel_length() / r.span()
         );
     }
     if args.json {

@@ -50,3 +50,47 @@ fn info_writes_the_joint_histogram_on_a_log_scale() {
         "{err}"
     );
 }
+
+/// A scene with a 2D transfer function: `info --histogram2d` draws its table over the plot
+/// (RGB, tinted where the primitive lies, grey elsewhere), and `render` classifies with it
+/// (the image differs from the 1D function's, and a bad primitive is refused naming its key).
+#[test]
+fn a_two_d_scene_is_drawn_over_the_histogram_and_rendered() {
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bench/scenes/ml41-trilinear.json");
+    let mut scene: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&base).unwrap()).unwrap();
+    scene["transfer_function"]["two_d"] = serde_json::json!({"primitives": [
+        {"kind": "box", "value": [0.6, 0.8], "color": [1, 0, 0], "opacity": 0.5}]});
+    let path = tmp("two_d.json");
+    std::fs::write(&path, scene.to_string()).unwrap();
+    let out = tmp("h2d-two_d.png");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_voxcast"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let o = run(&["info", path.to_str().unwrap(), "--histogram2d", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (w, h, channels, pixels) = read_png(&out);
+    assert_eq!((w, h, channels), (256, 256, 3));
+    // Columns 0.6..0.8 of the value axis are red-tinted; column 0.1's bins stay grey.
+    let px = |x: usize, y: usize| &pixels[3 * (y * 256 + x)..3 * (y * 256 + x) + 3];
+    assert!((0..256).all(|y| px(179, y)[0] > px(179, y)[1]));
+    assert!((0..256).all(|y| px(25, y)[0] == px(25, y)[1] && px(25, y)[1] == px(25, y)[2]));
+    let two_d = tmp("two_d.png");
+    let plain = tmp("plain.png");
+    let o = run(&["render", path.to_str().unwrap(), "-o", two_d.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run(&["render", base.to_str().unwrap(), "-o", plain.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_ne!(read_png(&two_d).3, read_png(&plain).3);
+    scene["transfer_function"]["two_d"]["primitives"][0]["opacity"] = serde_json::json!(2.0);
+    std::fs::write(&path, scene.to_string()).unwrap();
+    let o = run(&["render", path.to_str().unwrap(), "-o", two_d.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("transfer_function.two_d.primitives[0].opacity"),
+        "{err}"
+    );
+}

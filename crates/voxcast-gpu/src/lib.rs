@@ -14,6 +14,7 @@ mod error;
 mod params;
 mod renderer;
 mod shader;
+mod two_d;
 
 pub use backend::AnyRenderer;
 pub use bricks::{plan_bricks, BrickPlan};

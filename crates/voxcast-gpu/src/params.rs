@@ -28,4 +28,9 @@ pub(crate) struct Params {
     pub clip: [f32; 4],
     /// The clip's half-spaces: unit normal (xyz) and offset (w), relative to the low corner.
     pub clip_planes: [[f32; 4]; voxcast::clip::MAX_HALF_SPACES],
+    /// The 2D transfer function's domain: value lo, columns per value, gradient lo, rows per
+    /// gradient unit (see `two_d.rs`).
+    pub two_d: [f32; 4],
+    /// Its columns, rows, world gradient length to its unit, 0.
+    pub two_d_shape: [f32; 4],
 }

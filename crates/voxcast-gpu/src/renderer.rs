@@ -208,12 +208,19 @@ impl GpuRenderer {
         spec: voxcast::scene::TransferFunctionSpec,
     ) -> Result<()> {
         self.cpu.set_transfer_function(spec)?;
+        let entries = table_entries(&self.cpu);
+        let bytes: &[u8] = bytemuck::cast_slice(&entries);
+        if bytes.len() as u64 != self.tables.size() {
+            // A 2D table came, went or changed size: a new buffer, and new bind groups.
+            self.tables = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("tables"),
+                contents: bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            });
+            self.frames = None;
+        }
         let queue = &self.ctx.queue;
-        queue.write_buffer(
-            &self.tables,
-            0,
-            bytemuck::cast_slice(&table_entries(&self.cpu)),
-        );
+        queue.write_buffer(&self.tables, 0, bytes);
         queue.write_buffer(
             &self.occupancy,
             0,
@@ -401,7 +408,7 @@ impl GpuRenderer {
             );
         }
         let r = &cpu.scene().render;
-        Params {
+        let mut params = Params {
             eye: v4(cam.eye - lo, cam.half_height as f32),
             forward: v4(cam.forward, cam.width as f32 / cam.height as f32),
             right: v4(cam.right, integ.step),
@@ -437,7 +444,9 @@ impl GpuRenderer {
                 (r.seed ^ (r.seed >> 32)) as u32,
             ],
             ..crate::clip::clip_params(cpu)
-        }
+        };
+        crate::two_d::write_params(cpu, &mut params);
+        params
     }
 
     /// Allocates the per-image buffers and bind groups.
@@ -585,6 +594,7 @@ fn shader_config(cpu: &Renderer, plan: &BrickPlan, texel: TexelFormat) -> Shader
         directional: integ.shader.is_some_and(|s| s.light.is_some()),
         integral_shininess: shininess.fract() == 0.0 && (0.0..=256.0).contains(&shininess),
         bisection: r.refinement == Refinement::Bisection,
+        two_d: composite && integ.two_d.is_some(),
     }
 }
 
@@ -608,6 +618,8 @@ fn table_entries(cpu: &Renderer) -> Vec<[f32; 4]> {
         factors.copy_from_slice(&g.table().0[..GRADIENT_OPACITY_ENTRIES]);
     }
     t.extend(factors.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]));
+    debug_assert_eq!(t.len(), crate::two_d::OFFSET);
+    crate::two_d::append_entries(cpu, &mut t);
     t
 }
 

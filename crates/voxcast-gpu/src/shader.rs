@@ -26,12 +26,16 @@ pub(crate) struct ShaderConfig {
     pub directional: bool,
     pub integral_shininess: bool,
     pub bisection: bool,
+    /// A 2D transfer function classifies composite samples (two_d.wgsl).
+    pub two_d: bool,
 }
 
 /// Parameters, bindings, reconstruction, classification and shading.
 const FIELD: &str = include_str!("shaders/field.wgsl");
 /// Rays, the sample lattice, the integrators and the entry point.
 const RAYCAST: &str = include_str!("shaders/raycast.wgsl");
+/// Classification by a 2D transfer function.
+const TWO_D: &str = include_str!("shaders/two_d.wgsl");
 
 impl ShaderConfig {
     /// The full WGSL source.
@@ -56,12 +60,14 @@ impl ShaderConfig {
             ("DIRECTIONAL", self.directional),
             ("INTEGRAL_SHININESS", self.integral_shininess),
             ("REFINE_BISECTION", self.bisection),
+            ("TWO_D_ON", self.two_d),
         ];
         for (name, on) in flags {
             let _ = writeln!(s, "const {name}: bool = {on};");
         }
         s.push_str(FIELD);
         s.push_str(RAYCAST);
+        s.push_str(TWO_D);
         s
     }
 }
@@ -95,6 +101,7 @@ mod tests {
                             directional: bits & 2 != 0,
                             integral_shininess: bits & 1 != 0,
                             bisection: bits & 4 != 0,
+                            two_d: bits & 8 != 0,
                         };
                         let module = naga::front::wgsl::parse_str(&c.source())
                             .unwrap_or_else(|e| panic!("{c:?}: {}", e.emit_to_string(&c.source())));

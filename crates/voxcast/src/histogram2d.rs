@@ -66,6 +66,18 @@ fn each_point<T: Voxel>(
     }
 }
 
+/// The largest central-difference gradient magnitude of `volume`'s grid points (data units
+/// per world unit): the top of [`JointHistogram`]'s gradient axis.
+pub fn largest_gradient(volume: &Volume) -> f64 {
+    let grid = volume.grid();
+    let spacing = DVec3::from(grid.spacing);
+    let mut top = 0.0f64;
+    with_voxels!(volume.data(), |v| each_point(v, grid.dims, spacing, |_, m| {
+        top = top.max(m)
+    }));
+    top
+}
+
 impl JointHistogram {
     /// The joint histogram of `volume` in `value_bins` × `gradient_bins` bins (each at
     /// least one) over its value range and `[0, largest gradient magnitude]`.
@@ -74,13 +86,7 @@ impl JointHistogram {
         let grid = volume.grid();
         let spacing = DVec3::from(grid.spacing);
         let values = volume.range();
-        let mut max_gradient = 0.0f64;
-        with_voxels!(volume.data(), |v| each_point(
-            v,
-            grid.dims,
-            spacing,
-            |_, m| { max_gradient = max_gradient.max(m) }
-        ));
+        let max_gradient = largest_gradient(volume);
         let mut counts = vec![0u64; value_bins * gradient_bins];
         let span = values.max - values.min;
         let v_scale = if span > 0.0 {
@@ -153,6 +159,54 @@ impl JointHistogram {
     }
 }
 
+impl JointHistogram {
+    /// The plot with a 2D transfer function's table over it, as RGB: each bin's grey level
+    /// blended towards the table's colour at the bin's centre, by its opacity relative to the
+    /// table's largest (so that weak primitives still show where they lie).
+    pub fn overlay_image(&self, table: &crate::transfer::Table2d) -> Vec<u8> {
+        let grey = self.log_image();
+        let top = table.entries().iter().map(|e| e.w).fold(0.0f32, f32::max);
+        let scale = if top > 0.0 { 1.0 / top } else { 0.0 };
+        let width = (self.values.max - self.values.min) / self.value_bins as f64;
+        let height = self.max_gradient / self.gradient_bins as f64;
+        let mut out = Vec::with_capacity(grey.len() * 3);
+        for (k, &g) in grey.iter().enumerate() {
+            let (i, row) = (k % self.value_bins, k / self.value_bins);
+            let j = self.gradient_bins - 1 - row;
+            let v = self.values.min + (i as f64 + 0.5) * width;
+            let m = (j as f64 + 0.5) * height;
+            let e = table.lookup(v as f32, m as f32);
+            let a = (e.w * scale).min(1.0) * 0.75;
+            let base = g as f32 / 255.0;
+            for c in [e.x, e.y, e.z] {
+                let colour = if e.w > 0.0 { c / e.w } else { 0.0 };
+                let x = base * (1.0 - a) + colour * a;
+                out.push((x * 255.0).round().clamp(0.0, 255.0) as u8);
+            }
+        }
+        out
+    }
+
+    /// Writes [`JointHistogram::overlay_image`] as an RGB PNG, atomically.
+    pub fn write_overlay_png(
+        &self,
+        path: &std::path::Path,
+        table: &crate::transfer::Table2d,
+    ) -> crate::Result<()> {
+        let pixels = self.overlay_image(table);
+        crate::image::write_atomically(path, |w| {
+            let mut enc = png::Encoder::new(w, self.value_bins as u32, self.gradient_bins as u32);
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_depth(png::BitDepth::Eight);
+            let mut writer = enc.write_header().map_err(std::io::Error::other)?;
+            writer
+                .write_image_data(&pixels)
+                .map_err(std::io::Error::other)?;
+            writer.finish().map_err(std::io::Error::other)
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -195,5 +249,39 @@ mod tests {
         // x = 3 (value 0) and x = 4 (value 1) have the central difference 1/2: the top bin.
         assert!((j.max_gradient - 0.5).abs() < 1e-12);
         assert_eq!((j.counts[2], j.counts[3]), (16, 16));
+    }
+
+    /// The overlay tints the bins under a primitive with its colour and leaves the rest grey.
+    #[test]
+    fn the_overlay_tints_the_bins_under_a_primitive() {
+        use crate::transfer::{Table2d, TfSpace, TransferFunction, TwoDSpec};
+        let dims = [8, 4, 4];
+        let data: Vec<f32> = (0..8 * 16).map(|i| (i % 8) as f32).collect();
+        let volume = Volume::from_vec(Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap(), data).unwrap();
+        let j = JointHistogram::of(&volume, 8, 4);
+        let spec: TwoDSpec = serde_json::from_str(
+            r#"{"gradient_range": [0, 1], "primitives": [{"kind": "box", "value": [5, 7],
+                "color": [1, 0, 0], "opacity": 0.5}]}"#,
+        )
+        .unwrap();
+        let tf = TransferFunction {
+            space: TfSpace::Data,
+            opacity: vec![(0.0, 0.0)],
+            color: vec![(0.0, [1.0; 3])],
+            unit_distance: 1.0,
+            gradient_opacity: None,
+        };
+        let table = Table2d::new(&spec, &tf, volume.range(), 1.0, 1.0, || unreachable!());
+        let rgb = j.overlay_image(&table);
+        let grey = j.log_image();
+        assert_eq!(rgb.len(), grey.len() * 3);
+        for (k, &g) in grey.iter().enumerate() {
+            let px = &rgb[3 * k..3 * k + 3];
+            if k % 8 >= 6 {
+                assert!(px[0] > px[1] && px[1] == px[2], "bin {k}: {px:?}");
+            } else if k % 8 <= 3 {
+                assert_eq!(px, [g, g, g], "bin {k}");
+            }
+        }
     }
 }

@@ -22,7 +22,7 @@ use crate::sample::{
 };
 use crate::scene::{Mode, Scene};
 use crate::shade::{LightKind, Shader, MIN_GRADIENT};
-use crate::transfer::{Classification, Lut, PreIntegrated, TransferFunction};
+use crate::transfer::{Classification, Lut, PreIntegrated, Table2d, TransferFunction};
 use crate::volume::Volume;
 use crate::with_voxels;
 
@@ -83,6 +83,8 @@ pub struct Renderer {
     display_lut: Lut,
     preintegrated: Option<PreIntegrated>,
     gradient_opacity: Option<GradientOpacity>,
+    /// The 2D transfer function's table and its value-axis projection (what skipping reads).
+    two_d: Option<(Table2d, Lut)>,
     camera: Camera,
     /// Empty-space skipping: block bounds (per volume) and occupancy (per transfer function).
     skipping: Option<(Macrocells, Occupancy)>,
@@ -136,6 +138,7 @@ impl Renderer {
         });
         let tf = scene.transfer_function.resolve()?;
         let (lut, display_lut, preintegrated, gradient_opacity) = tables(scene, &volume, &tf);
+        let two_d = two_d_tables(scene, &volume, &tf);
         let camera = place_camera(scene, &volume)?;
         let mut renderer = Renderer {
             volume,
@@ -146,6 +149,7 @@ impl Renderer {
             display_lut,
             preintegrated,
             gradient_opacity,
+            two_d,
             camera,
             skipping: None,
             parc: None,
@@ -236,7 +240,7 @@ impl Renderer {
         let r = &self.scene.render;
         let visibility = match r.mode {
             Mode::Isosurface => Visibility::Iso(self.integrator().iso_value),
-            _ => Visibility::Opacity(&self.lut),
+            _ => Visibility::Opacity(self.two_d.as_ref().map_or(&self.lut, |t| &t.1)),
         };
         let dims = self.volume.grid().dims;
         let occupancy = self
@@ -319,6 +323,7 @@ impl Renderer {
         self.display_lut = display_lut;
         self.preintegrated = preintegrated;
         self.gradient_opacity = gradient_opacity;
+        self.two_d = two_d_tables(&self.scene, &self.volume, &self.tf);
     }
 
     /// Rebuilds what depends on the classification (tables, occupancy, PARC boxes, the
@@ -438,7 +443,8 @@ impl Renderer {
         });
         let tables = (self.lut.len() + self.display_lut.len()) * 16
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
-            + self.gradient_opacity.as_ref().map_or(0, |_| 1024 * 4);
+            + self.gradient_opacity.as_ref().map_or(0, |_| 1024 * 4)
+            + self.two_d.as_ref().map_or(0, |t| t.0.bytes() + t.1.len() * 16);
         let (w, h) = (self.camera.width as usize, self.camera.height as usize);
         vec![
             (
@@ -621,6 +627,7 @@ impl Renderer {
             preintegrated: self.preintegrated.as_ref(),
             shader,
             gradient_opacity: self.gradient_opacity.as_ref(),
+            two_d: self.two_d.as_ref().map(|t| &t.0),
             inv_two_spacing: (0.5 / DVec3::from(grid.spacing)).as_vec3a(),
             min_gradient: MIN_GRADIENT * (range.span() / h) as f32,
             iso_value: r
@@ -683,6 +690,20 @@ fn tables(
         GradientOpacity::new(|m| tf.gradient_factor(m), max, (h / range.span()) as f32)
     });
     (lut, display_lut, preintegrated, gradient_opacity)
+}
+
+/// The 2D transfer function's table and its value-axis projection, when the scene has one
+/// (at the one-step ratio of [`tables`]).
+fn two_d_tables(scene: &Scene, volume: &Volume, tf: &TransferFunction) -> Option<(Table2d, Lut)> {
+    let spec = scene.transfer_function.two_d.as_ref()?;
+    let range = volume.range();
+    let ratio = (scene.render.step / tf.unit_distance) as f32;
+    let h = volume.grid().voxel_length();
+    let table = Table2d::new(spec, tf, range, h, ratio, || {
+        crate::histogram2d::largest_gradient(volume)
+    });
+    let projection = table.projection(range);
+    Some((table, projection))
 }
 
 /// Places the scene's camera around the volume (orbit form) or at its explicit eye.
@@ -768,3 +789,5 @@ mod clip_tests;
 mod interactive_tests;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod two_d_tests;

@@ -28,13 +28,16 @@ struct Params {
     blocks: vec4u,          // xyz: macrocells per axis; w: random seed
     clip: vec4f,            // x: clip half-spaces in use; y: cut-face reach (world, 0 = off)
     clip_planes: array<vec4f, 12>, // unit normal, offset: kept where dot(n, x) + w >= 0 (x from the low corner)
+    two_d: vec4f,           // 2D transfer function: value lo, columns per value, gradient lo, rows per gradient unit
+    two_d_shape: vec4f,     // columns, rows, world gradient length to the table's unit
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var volume: texture_3d<f32>;
 @group(0) @binding(2) var volume_sampler: sampler;
 // tables: [0, 4096) the step-corrected LUT, [4096, 8192) the display LUT, then the
-// pre-integration table (256² entries), then the gradient-opacity factors packed 4 a texel.
+// pre-integration table (256² entries), then the gradient-opacity factors packed 4 a texel,
+// then the 2D transfer function's table (two_d.wgsl), when the scene has one.
 @group(0) @binding(3) var<storage, read> tables: array<vec4f>;
 // Macrocell occupancy: bit 0..7 the flag, 8..15 the proximity distance (in blocks).
 @group(0) @binding(4) var<storage, read> occupancy: array<u32>;

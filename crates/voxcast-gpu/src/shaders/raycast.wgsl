@@ -178,6 +178,9 @@ fn uniform_draw(draw: u32) -> f32 {
 
 // The classified, shaded, step-corrected colour of the segment sampled at (t, len), p.
 fn segment(t: f32, len: f32, p: vec3f) -> vec4f {
+    if TWO_D_ON {
+        return segment_two_d(t, len, p);
+    }
     var c: vec4f;
     if CLASSIFICATION == 0u {
         c = lookup(value(p));

@@ -47,8 +47,11 @@ class TransferFunction:
     ``"normalized"`` (positions in [0, 1] over the volume's min..max) or ``"data"`` (data
     units), ``unit_distance`` the segment length (voxels) the opacities hold for, and
     ``gradient_opacity`` optional (gradient magnitude, factor) points. With ``preset`` the
-    named preset is the base and the other keys replace its parts. Checked on construction
-    (``ValueError`` naming the key).
+    named preset is the base and the other keys replace its parts. ``two_d`` is a 2D transfer
+    function over (value, gradient magnitude), the scene's ``transfer_function.two_d`` dict
+    (``primitives``: box, triangle, gaussian, one-d; see docs/transfer.md); it classifies
+    composite rendering instead of the points, which it then does not need. Checked on
+    construction (``ValueError`` naming the key).
     """
 
     __slots__ = ("_spec", "_resolved")
@@ -62,6 +65,7 @@ class TransferFunction:
         unit_distance: Optional[float] = None,
         gradient_opacity: Optional[OpacityPoints] = None,
         preset: Optional[str] = None,
+        two_d: Optional[Dict[str, Any]] = None,
     ) -> None:
         spec: Dict[str, Any] = {}
         if preset is not None:
@@ -76,6 +80,10 @@ class TransferFunction:
             spec["unit_distance"] = float(unit_distance)
         if gradient_opacity is not None:
             spec["gradient_opacity"] = _opacity_points("gradient_opacity", gradient_opacity)
+        if two_d is not None:
+            if not isinstance(two_d, dict):
+                raise ValueError(f"transfer_function.two_d: expected a dict, got {type(two_d).__name__}")
+            spec["two_d"] = json.loads(json.dumps(two_d))
         self._set(spec)
 
     def _set(self, spec: Dict[str, Any]) -> None:
@@ -190,6 +198,12 @@ class TransferFunction:
         """(gradient magnitude, factor) points, or None."""
         g = self._resolved.get("gradient_opacity")
         return None if g is None else [tuple(p) for p in g]  # type: ignore[misc]
+
+    @property
+    def two_d(self) -> Optional[Dict[str, Any]]:
+        """The 2D transfer function (the scene's ``transfer_function.two_d``), or None."""
+        t = self._spec.get("two_d")
+        return None if t is None else json.loads(json.dumps(t))
 
     def plot(self, volume: Any = None, ax: Any = None) -> Any:
         """Draws the function with matplotlib (on ``ax``, or a new figure): the opacity curve

@@ -41,6 +41,7 @@ fn scene(render: RenderSpec) -> Scene {
             unit_distance: Some(0.5),
             gradient_opacity: None,
             materials: None,
+            two_d: None,
         },
         camera: Default::default(),
         image: ImageSpec {

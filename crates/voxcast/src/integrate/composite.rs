@@ -61,6 +61,9 @@ impl Integrator<'_> {
         p: Vec3A,
         cache: &mut (f32, f32),
     ) -> Vec4 {
+        if let Some(table) = self.two_d {
+            return self.segment_two_d(table, field, input, shader, lattice, t, len, p);
+        }
         let mut c = match self.classification {
             Classification::Post => self.lut.lookup(field.value(p)),
             Classification::Pre => field.classified(p, &|v| self.lut.lookup(v)),
@@ -126,6 +129,7 @@ impl Integrator<'_> {
                 // Post-classified without roulette: the eight-at-a-time loops of `runs`.
                 // (Rays entering through a shaded cut face take `segment`, which shades it.)
                 let fast = self.classification == Classification::Post
+                    && self.two_d.is_none()
                     && self.roulette.is_none()
                     && input.cut_face.is_none();
                 let plain = fast && shader.is_none() && self.gradient_opacity.is_none();

@@ -11,6 +11,7 @@ mod packet;
 mod projection;
 mod runs;
 mod shade8;
+mod two_d;
 
 pub use lossy::Lossy;
 pub use packet::LANES;
@@ -22,7 +23,7 @@ use crate::interval::{IndexRay, Interval, IntervalIterator};
 use crate::sample::Field;
 use crate::scene::{Compositing, Mode, Refinement};
 use crate::shade::Shader;
-use crate::transfer::{Classification, Lut, PreIntegrated};
+use crate::transfer::{Classification, Lut, PreIntegrated, Table2d};
 
 /// The fixed sample positions of one ray: segments of one step from its entry (t = 0), the
 /// last one shortened to end at the exit; each segment is sampled at `offset` (0.5 = its
@@ -138,6 +139,9 @@ pub struct Integrator<'a> {
     pub shader: Option<Shader>,
     /// Gradient-opacity factors over normalized gradient magnitude, when enabled.
     pub gradient_opacity: Option<&'a GradientOpacity>,
+    /// The 2D transfer function, when the scene has one: it classifies composite samples
+    /// instead of `lut` and `gradient_opacity`.
+    pub two_d: Option<&'a Table2d>,
     /// 1 / (2 · spacing) per axis: turns index-space central differences into world gradients.
     pub inv_two_spacing: Vec3A,
     /// Gradients below this length count as vanishing (scaled to the data's values).

@@ -43,6 +43,7 @@ impl Integrator<'_> {
             && self.roulette.is_none()
             && self.lossy.is_none()
             && self.gradient_opacity.is_none()
+            && self.two_d.is_none()
             // Shading through the vector Blinn-Phong, which takes integral exponents only.
             && self
                 .shader

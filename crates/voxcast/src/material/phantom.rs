@@ -104,6 +104,42 @@ impl NestedSpheres {
     }
 }
 
+/// Two materials meeting at the plane x = `at` (grid units): each voxel's value is the
+/// box-filtered mix of the two (the fraction of the voxel [x − ½, x + ½] beyond the plane,
+/// exact for a plane) plus Gaussian noise.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanarInterface {
+    /// Grid points per axis.
+    pub size: [usize; 3],
+    /// Where the interface lies along x, grid units.
+    pub at: f64,
+    /// The value below and above the interface.
+    pub values: [f64; 2],
+    /// Standard deviation of the added noise (data units).
+    pub noise: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+impl PlanarInterface {
+    /// Builds the phantom (unit spacing).
+    pub fn build(&self) -> Result<Volume> {
+        let [nx, ny, nz] = self.size;
+        let mut rng = SplitMix(self.seed);
+        let [a, b] = self.values;
+        let mut values = Vec::with_capacity(nx * ny * nz);
+        for _ in 0..ny * nz {
+            for x in 0..nx {
+                let beyond = (x as f64 + 0.5 - self.at).clamp(0.0, 1.0);
+                let v = a + (b - a) * beyond + self.noise * rng.gaussian();
+                values.push(v as f32);
+            }
+        }
+        let grid = Grid::new(self.size, [1.0; 3], [0.0; 3])?;
+        Volume::from_vec(grid, values)
+    }
+}
+
 /// SplitMix64 with Box–Muller: reproducible noise without a dependency.
 struct SplitMix(u64);
 

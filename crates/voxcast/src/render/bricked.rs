@@ -108,6 +108,12 @@ impl Renderer {
                 Error::Unsupported(format!("cannot start {threads} render threads: {e}"))
             })?;
         let tf = scene.transfer_function.resolve()?;
+        if scene.transfer_function.two_d.is_some() {
+            return Err(Error::invalid(
+                "transfer_function.two_d",
+                "is not supported by the bricked renderer (render from memory instead)",
+            ));
+        }
         let (lut, display_lut, preintegrated, gradient_opacity) = tables(scene, &volume, &tf);
         let camera = place_camera(scene, &volume)?;
         Ok(Renderer {
@@ -119,6 +125,7 @@ impl Renderer {
             display_lut,
             preintegrated,
             gradient_opacity,
+            two_d: None,
             camera,
             skipping: None,
             extremes: None,

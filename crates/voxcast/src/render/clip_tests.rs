@@ -44,6 +44,7 @@ fn ml_tf() -> TransferFunctionSpec {
         unit_distance: Some(0.5),
         gradient_opacity: None,
         materials: None,
+        two_d: None,
     }
 }
 
@@ -57,6 +58,7 @@ fn constant_tf(alpha0: f64) -> TransferFunctionSpec {
         unit_distance: Some(1.0),
         gradient_opacity: None,
         materials: None,
+        two_d: None,
     }
 }
 

@@ -54,6 +54,7 @@ fn tf(
         unit_distance: Some(unit),
         gradient_opacity: None,
         materials: None,
+        two_d: None,
     }
 }
 

@@ -63,6 +63,7 @@ impl Scene {
                 unit_distance: Some(tf.unit_distance),
                 gradient_opacity: None,
                 materials: None,
+                two_d: None,
             },
         };
         let camera = if facts.oriented {

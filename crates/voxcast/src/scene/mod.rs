@@ -94,11 +94,18 @@ pub struct TransferFunctionSpec {
     /// replaces `preset`, `opacity` and `color`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub materials: Option<crate::material::MaterialsSpec>,
+    /// A 2D transfer function over (value, gradient magnitude) that classifies instead of
+    /// the 1D one (see [`crate::transfer::two_d`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub two_d: Option<crate::transfer::TwoDSpec>,
 }
 
 impl TransferFunctionSpec {
     /// The transfer function this spec describes, validated.
     pub fn resolve(&self) -> Result<TransferFunction> {
+        if let Some(two_d) = &self.two_d {
+            two_d.validate()?;
+        }
         if let Some(m) = &self.materials {
             return self.resolve_materials(m);
         }
@@ -110,6 +117,16 @@ impl TransferFunctionSpec {
                     format!("unknown preset '{name}' (known: {})", names.join(", ")),
                 )
             })?,
+            // A 2D function needs no 1D one (unless a one-d primitive reads it: validate_scene).
+            None if self.two_d.is_some() && self.opacity.is_none() && self.color.is_none() => {
+                TransferFunction {
+                    space: TfSpace::Normalized,
+                    opacity: vec![(0.0, 0.0)],
+                    color: vec![(0.0, [1.0; 3])],
+                    unit_distance: 1.0,
+                    gradient_opacity: None,
+                }
+            }
             None => {
                 let missing = |k: &str| {
                     Error::invalid(
@@ -496,6 +513,7 @@ impl Scene {
                 unit_distance: Some(1.0),
                 gradient_opacity: None,
                 materials: None,
+                two_d: None,
             },
             camera: CameraSpec {
                 distance_factor: 1.9,

@@ -12,6 +12,7 @@ impl Scene {
     /// Checks every value the schema cannot: ranges, required combinations, names.
     pub fn validate(&self) -> Result<()> {
         let r = &self.render;
+        crate::transfer::two_d::validate_scene(self)?;
         if let Some(clip) = &r.clip {
             clip.validate()?;
         }

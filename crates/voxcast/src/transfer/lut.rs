@@ -30,26 +30,34 @@ impl Lut {
     /// Samples `tf` over `range` with opacity corrected for segments `ratio` times the
     /// transfer function's unit distance (ratio = 1: uncorrected, as MIP shows it).
     pub fn new(tf: &TransferFunction, range: ValueRange, ratio: f32) -> Lut {
-        let span = range.max - range.min;
+        Lut::from_fn(range, |v| {
+            let a = correct_opacity(tf.opacity_at(v, range) as f32, ratio);
+            let c = tf.color_at(v, range);
+            Vec4::new(c[0] as f32 * a, c[1] as f32 * a, c[2] as f32 * a, a)
+        })
+    }
+
+    /// A table over `range` whose entry at data value `v` is `entry(v)` (opacity-weighted
+    /// colour), at the values every table samples.
+    pub fn from_fn(range: ValueRange, entry: impl Fn(f64) -> Vec4) -> Lut {
         let n = ENTRIES;
-        let step = if span > 0.0 {
-            span / (n - 1) as f64
-        } else {
-            1.0
-        };
-        let table = (0..n)
-            .map(|i| {
-                let v = range.min + i as f64 * step;
-                let a = correct_opacity(tf.opacity_at(v, range) as f32, ratio);
-                let c = tf.color_at(v, range);
-                Vec4::new(c[0] as f32 * a, c[1] as f32 * a, c[2] as f32 * a, a)
-            })
-            .collect();
+        let step = Lut::step_for(range);
+        let table = (0..n).map(|i| entry(range.min + i as f64 * step)).collect();
         Lut {
             table,
             lo: range.min as f32,
             scale: (1.0 / step) as f32,
             last: (n - 1) as f32,
+        }
+    }
+
+    /// The data-value distance between neighbouring entries of a table over `range`.
+    pub fn step_for(range: ValueRange) -> f64 {
+        let span = range.max - range.min;
+        if span > 0.0 {
+            span / (ENTRIES - 1) as f64
+        } else {
+            1.0
         }
     }
 

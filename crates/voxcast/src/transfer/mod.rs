@@ -2,18 +2,20 @@
 //!
 //! A [`TransferFunction`] is the user's piecewise-linear description; [`Lut`] is its
 //! step-corrected table for the renderer; [`PreIntegrated`] the 2D table of pre-integrated
-//! classification.
+//! classification; [`Table2d`] the value × gradient-magnitude table of a 2D function.
 
 pub mod automatic;
 mod lut;
 mod preintegrated;
 mod presets;
+pub mod two_d;
 
 use serde::{Deserialize, Serialize};
 
 pub use lut::{Lut, LutIndex};
 pub use preintegrated::PreIntegrated;
 pub use presets::{preset, PRESETS};
+pub use two_d::{Table2d, TwoDSpec};
 
 use crate::error::{Error, Result};
 use crate::volume::ValueRange;
