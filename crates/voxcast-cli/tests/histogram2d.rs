@@ -70,7 +70,12 @@ fn a_two_d_scene_is_drawn_over_the_histogram_and_rendered() {
             .output()
             .unwrap()
     };
-    let o = run(&["info", path.to_str().unwrap(), "--histogram2d", out.to_str().unwrap()]);
+    let o = run(&[
+        "info",
+        path.to_str().unwrap(),
+        "--histogram2d",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (w, h, channels, pixels) = read_png(&out);
     assert_eq!((w, h, channels), (256, 256, 3));
@@ -80,14 +85,29 @@ fn a_two_d_scene_is_drawn_over_the_histogram_and_rendered() {
     assert!((0..256).all(|y| px(25, y)[0] == px(25, y)[1] && px(25, y)[1] == px(25, y)[2]));
     let two_d = tmp("two_d.png");
     let plain = tmp("plain.png");
-    let o = run(&["render", path.to_str().unwrap(), "-o", two_d.to_str().unwrap()]);
+    let o = run(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        two_d.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = run(&["render", base.to_str().unwrap(), "-o", plain.to_str().unwrap()]);
+    let o = run(&[
+        "render",
+        base.to_str().unwrap(),
+        "-o",
+        plain.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_ne!(read_png(&two_d).3, read_png(&plain).3);
     scene["transfer_function"]["two_d"]["primitives"][0]["opacity"] = serde_json::json!(2.0);
     std::fs::write(&path, scene.to_string()).unwrap();
-    let o = run(&["render", path.to_str().unwrap(), "-o", two_d.to_str().unwrap()]);
+    let o = run(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        two_d.to_str().unwrap(),
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && err.contains("transfer_function.two_d.primitives[0].opacity"),

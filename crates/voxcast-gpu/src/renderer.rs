@@ -212,11 +212,14 @@ impl GpuRenderer {
         let bytes: &[u8] = bytemuck::cast_slice(&entries);
         if bytes.len() as u64 != self.tables.size() {
             // A 2D table came, went or changed size: a new buffer, and new bind groups.
-            self.tables = self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("tables"),
-                contents: bytes,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            });
+            self.tables = self
+                .ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("tables"),
+                    contents: bytes,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                });
             self.frames = None;
         }
         let queue = &self.ctx.queue;

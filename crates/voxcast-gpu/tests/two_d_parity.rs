@@ -56,7 +56,10 @@ fn compare(what: &str, gpu: &Image, cpu: &Image) {
     eprintln!("{what}: PSNR {p:.1} dB, max difference {max:.1}/255");
     assert!(p >= 40.0, "{what}: PSNR {p:.1} dB < 40");
     assert!(max <= 64.0, "{what}: max difference {max:.1}/255");
-    assert!(cpu.pixels.iter().any(|p| p.w > 0.1), "{what}: something shows");
+    assert!(
+        cpu.pixels.iter().any(|p| p.w > 0.1),
+        "{what}: something shows"
+    );
 }
 
 #[test]
@@ -75,13 +78,14 @@ fn a_two_d_table_renders_as_on_the_cpu() {
     cases.push(("no skipping", n));
     let mut one_d = base.clone();
     one_d.transfer_function.gradient_opacity = Some(vec![(0.0, 0.2), (0.05, 1.0)]);
-    one_d.transfer_function.two_d = serde_json::from_str(
-        r#"{"gradient_range": [0, 0.05], "primitives": [{"kind": "one-d"}]}"#,
-    )
-    .unwrap();
+    one_d.transfer_function.two_d =
+        serde_json::from_str(r#"{"gradient_range": [0, 0.05], "primitives": [{"kind": "one-d"}]}"#)
+            .unwrap();
     cases.push(("one-d", one_d));
     for (what, s) in cases {
-        let cpu = Renderer::new(&s, volume.clone(), 0).expect("cpu").render(None);
+        let cpu = Renderer::new(&s, volume.clone(), 0)
+            .expect("cpu")
+            .render(None);
         let mut gpu = GpuRenderer::new(ctx.clone(), &s, volume.clone()).expect("gpu");
         compare(what, &gpu.render().expect("frame").image, &cpu.image);
     }
@@ -99,7 +103,9 @@ fn an_edit_brings_a_table_in() {
     gpu.set_transfer_function(with_table.transfer_function.clone())
         .expect("edit");
     let after = gpu.render().expect("frame").image;
-    let cpu = Renderer::new(&with_table, volume, 0).expect("cpu").render(None);
+    let cpu = Renderer::new(&with_table, volume, 0)
+        .expect("cpu")
+        .render(None);
     compare("after the edit", &after, &cpu.image);
     assert!(psnr(&before, &after) < 40.0, "the edit changed the image");
 }

@@ -72,9 +72,12 @@ pub fn largest_gradient(volume: &Volume) -> f64 {
     let grid = volume.grid();
     let spacing = DVec3::from(grid.spacing);
     let mut top = 0.0f64;
-    with_voxels!(volume.data(), |v| each_point(v, grid.dims, spacing, |_, m| {
-        top = top.max(m)
-    }));
+    with_voxels!(volume.data(), |v| each_point(
+        v,
+        grid.dims,
+        spacing,
+        |_, m| { top = top.max(m) }
+    ));
     top
 }
 

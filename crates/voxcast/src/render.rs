@@ -444,7 +444,10 @@ impl Renderer {
         let tables = (self.lut.len() + self.display_lut.len()) * 16
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
             + self.gradient_opacity.as_ref().map_or(0, |_| 1024 * 4)
-            + self.two_d.as_ref().map_or(0, |t| t.0.bytes() + t.1.len() * 16);
+            + self
+                .two_d
+                .as_ref()
+                .map_or(0, |t| t.0.bytes() + t.1.len() * 16);
         let (w, h) = (self.camera.width as usize, self.camera.height as usize);
         vec![
             (

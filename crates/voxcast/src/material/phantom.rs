@@ -106,15 +106,18 @@ impl NestedSpheres {
 
 /// Two materials meeting at the plane x = `at` (grid units): each voxel's value is the
 /// box-filtered mix of the two (the fraction of the voxel [x − ½, x + ½] beyond the plane,
-/// exact for a plane) plus Gaussian noise.
+/// exact for a plane) plus Gaussian noise. The second material may drift smoothly along y
+/// (a bias field, as MR images have), so that its values cover the interface's.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanarInterface {
     /// Grid points per axis.
     pub size: [usize; 3],
     /// Where the interface lies along x, grid units.
     pub at: f64,
-    /// The value below and above the interface.
+    /// The value below and above the interface (the latter at the middle of y).
     pub values: [f64; 2],
+    /// How much the value above the interface rises from y = 0 to the last y.
+    pub bias: f64,
     /// Standard deviation of the added noise (data units).
     pub noise: f64,
     /// Seed of the noise.
@@ -128,7 +131,9 @@ impl PlanarInterface {
         let mut rng = SplitMix(self.seed);
         let [a, b] = self.values;
         let mut values = Vec::with_capacity(nx * ny * nz);
-        for _ in 0..ny * nz {
+        for row in 0..ny * nz {
+            let t = (row % ny) as f64 / (ny.max(2) - 1) as f64 - 0.5;
+            let b = b + self.bias * t;
             for x in 0..nx {
                 let beyond = (x as f64 + 0.5 - self.at).clamp(0.0, 1.0);
                 let v = a + (b - a) * beyond + self.noise * rng.gaussian();

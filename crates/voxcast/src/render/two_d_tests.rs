@@ -65,8 +65,8 @@ fn bench_scenes() -> Vec<(&'static str, Scene)> {
 }
 
 /// A table of the one-d primitive alone against the 1D renderer, on every composite bench
-/// scene, with and without a gradient opacity: at most 1/255 apart at the 1D tables'
-/// resolution (4096 × 1024), and printed for the default 256 × 256.
+/// scene, with and without a gradient opacity: at most 1/255 apart, at the default 256 × 256
+/// and at the 1D tables' resolution (4096 × 1024); the counts are printed.
 #[test]
 fn a_table_of_the_1d_function_reproduces_its_images() {
     // Knots in normalized magnitude; the table's gradient axis ends on the last one, beyond
@@ -79,7 +79,7 @@ fn a_table_of_the_1d_function_reproduces_its_images() {
             s.transfer_function.gradient_opacity = gradient.clone();
             let top = gradient.as_ref().map(|k| k[k.len() - 1].0);
             let reference = render(&s, &volume);
-            for (resolution, bound) in [([256, 256], None), ([4096, 1024], Some(1.0))] {
+            for resolution in [[256, 256], [4096, 1024]] {
                 let table = with_table(
                     &s,
                     TwoDSpec {
@@ -102,15 +102,14 @@ fn a_table_of_the_1d_function_reproduces_its_images() {
                     gradient.is_some(),
                     image.pixels.len() * 4
                 );
-                if let Some(bound) = bound {
-                    assert!(steps <= bound, "{name} {resolution:?}: {steps}/255");
-                }
+                assert!(steps <= 1.0, "{name} {resolution:?}: {steps}/255");
             }
         }
     }
 }
 
-/// Narrow primitives on a coarse table, so that the projection's margins matter.
+/// Narrow primitives on a coarse table, so that the projection's margins matter, and the
+/// scene's own 1D function (so that every bench scene shows something).
 fn narrow_primitives() -> TwoDSpec {
     serde_json::from_str(
         r#"{"resolution": [64, 32], "primitives": [
@@ -118,7 +117,8 @@ fn narrow_primitives() -> TwoDSpec {
             {"kind": "triangle", "value": 0.5, "width": 0.2, "gradient": [0.01, 0.1],
              "color": [0.9, 0.9, 1], "opacity": 0.8},
             {"kind": "gaussian", "center": [0.3, 0.04], "sigma": [0.01, 0.02],
-             "color": [0.2, 1, 0.3], "opacity": 0.5}]}"#,
+             "color": [0.2, 1, 0.3], "opacity": 0.5},
+            {"kind": "one-d"}]}"#,
     )
     .unwrap()
 }
@@ -221,19 +221,23 @@ fn a_table_refuses_what_it_cannot_classify() {
     let mut t = s.clone();
     t.transfer_function.opacity = None;
     t.transfer_function.color = None;
+    let primitives = &mut t.transfer_function.two_d.as_mut().unwrap().primitives;
+    primitives.retain(|p| *p != Primitive::OneD);
     assert!(t.validate().is_ok(), "primitives need no 1D function");
     t.transfer_function.two_d.as_mut().unwrap().primitives = vec![Primitive::OneD];
     refuse(t, &["one-d", "transfer_function.opacity"]);
 }
 
-/// The planar two-material phantom of the boundary figure: values 0 and 1 meeting at
-/// x = 23.7, noise σ = 0.1 (SNR 10), seen along x.
-fn interface_scene(tf: &str) -> (Scene, Arc<Volume>) {
+/// The planar two-material phantom of the boundary figure: value 0 below x = 23.7 and a
+/// material above it whose value drifts from `top − bias/2` to `top + bias/2` along y, noise
+/// σ, seen along x.
+fn interface_scene(tf: &str, noise: f64, top: f64, bias: f64) -> (Scene, Arc<Volume>) {
     let volume = PlanarInterface {
         size: [48, 24, 24],
         at: INTERFACE,
-        values: [0.0, 1.0],
-        noise: 0.1,
+        values: [0.0, top],
+        bias,
+        noise,
         seed: 7,
     }
     .build()
@@ -272,72 +276,113 @@ fn fraction_near(s: &Scene, volume: &Arc<Volume>, d: f64) -> f64 {
     near / all
 }
 
-/// The triangle at the interface against the best 1D tent: fractions of the accumulated
-/// opacity within 1 and 2 voxels of the interface (docs/transfer.md's figure).
+/// A boundary triangle at value `v0` selecting within `r` voxels of its isosurface, above
+/// gradient `g0`.
+fn triangle(v0: f64, r: f64, g0: f64) -> String {
+    let top = 0.8;
+    format!(
+        r#"{{"space": "data", "two_d": {{"gradient_range": [0, {top}], "primitives": [
+            {{"kind": "triangle", "value": {v0}, "width": {}, "gradient": [{g0}, {top}],
+             "color": [1, 0.7, 0.3], "opacity": 0.5}}]}}}}"#,
+        2.0 * r * top
+    )
+}
+
+/// A 1D tent of peak opacity 0.5 at `c`, half-width `w`.
+fn tent(c: f64, w: f64) -> String {
+    format!(
+        r#"{{"space": "data", "opacity": [[{}, 0], [{c}, 0.5], [{}, 0]],
+            "color": [[0, [1, 0.7, 0.3]]]}}"#,
+        c - w,
+        c + w
+    )
+}
+
+/// (fraction within 1 voxel, within 2, mean α) of a transfer function on a phantom.
+fn score(tf: &str, phantom: (f64, f64, f64)) -> (f64, f64, f64) {
+    let (s, volume) = interface_scene(tf, phantom.0, phantom.1, phantom.2);
+    let alpha: f64 = render(&s, &volume)
+        .image
+        .pixels
+        .iter()
+        .map(|p| p.w as f64)
+        .sum();
+    (
+        fraction_near(&s, &volume, 1.0),
+        fraction_near(&s, &volume, 2.0),
+        alpha / 576.0,
+    )
+}
+
+/// The best triangle against the best 1D tent, each searched over a grid by the fraction of
+/// the accumulated opacity within 2 voxels of the interface, on the two-material phantom with
+/// a bias field at three noise levels (docs/transfer.md's figure): the triangle keeps over
+/// 95 % there, no tent reaches 75 %.
 #[test]
 fn a_boundary_triangle_puts_the_opacity_at_the_interface() {
-    let triangle = r#"{"space": "data", "two_d": {"gradient_range": [0, 0.8], "primitives": [
-        {"kind": "triangle", "value": 0.5, "width": 0.8, "gradient": [0.2, 0.8],
-         "color": [1, 1, 1], "opacity": 0.5}]}}"#;
-    let (s, volume) = interface_scene(triangle);
-    let t1 = fraction_near(&s, &volume, 1.0);
-    let t2 = fraction_near(&s, &volume, 2.0);
-    let alpha: f64 = render(&s, &volume).image.pixels.iter().map(|p| p.w as f64).sum();
-    println!("triangle: {t1:.3} within 1 voxel, {t2:.3} within 2; mean α {:.3}", alpha / 576.0);
-    // The best 1D tent (centre, half-width) by the fraction within 2 voxels.
-    let mut best = (0.0, 0.0, 0.0, 0.0);
-    for c in [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8] {
-        for w in [0.05, 0.1, 0.2, 0.3, 0.4] {
-            let tent = format!(
-                r#"{{"space": "data", "opacity": [[{}, 0], [{c}, 0.5], [{}, 0]],
-                    "color": [[0, [1, 1, 1]]]}}"#,
-                c - w,
-                c + w
-            );
-            let (s, volume) = interface_scene(&tent);
-            let f2 = fraction_near(&s, &volume, 2.0);
-            if f2 > best.2 {
-                best = (c, w, f2, fraction_near(&s, &volume, 1.0));
+    for noise in [0.05, 0.08, 0.12] {
+        let phantom = (noise, 0.6, 0.8);
+        let mut best_t = ((0.0, 0.0), (0.0, 0.0, 0.0));
+        for v0 in [0.1, 0.2, 0.3, 0.5] {
+            for g0 in [0.1, 0.2] {
+                let f = score(&triangle(v0, 1.0, g0), phantom);
+                if f.1 > best_t.1 .1 {
+                    best_t = ((v0, g0), f);
+                }
+            }
+        }
+        let mut best_1 = ((0.0, 0.0), (0.0, 0.0, 0.0));
+        for c in [0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8] {
+            for w in [0.03, 0.05, 0.1, 0.2, 0.3] {
+                let f = score(&tent(c, w), phantom);
+                if f.1 > best_1.1 .1 {
+                    best_1 = ((c, w), f);
+                }
+            }
+        }
+        let ((v0, g0), t) = best_t;
+        let ((c, w), o) = best_1;
+        println!(
+            "| {noise} | triangle value {v0}, gradient from {g0}, r = 1 voxel | {:.3} | {:.3} | {:.3} |",
+            t.0, t.1, t.2
+        );
+        println!(
+            "| {noise} | 1D tent centre {c}, half-width {w} | {:.3} | {:.3} | {:.3} |",
+            o.0, o.1, o.2
+        );
+        assert!(t.1 > 0.95, "σ {noise}: triangle {best_t:?}");
+        assert!(o.1 < 0.75, "σ {noise}: 1D {best_1:?}");
+        if noise == 0.08 {
+            if let Ok(dir) = std::env::var("VOXCAST_FIGURES") {
+                figures(
+                    std::path::Path::new(&dir),
+                    &tent(c, w),
+                    &triangle(v0, 1.0, g0),
+                );
             }
         }
     }
-    println!(
-        "best 1D tent: centre {} half-width {}: {:.3} within 1 voxel, {:.3} within 2",
-        best.0, best.1, best.3, best.2
-    );
-    if let Ok(dir) = std::env::var("VOXCAST_FIGURES") {
-        let tent = format!(
-            r#"{{"space": "data", "opacity": [[{}, 0], [{}, 0.5], [{}, 0]],
-                "color": [[0, [1, 1, 1]]]}}"#,
-            best.0 - best.1,
-            best.0,
-            best.0 + best.1
-        );
-        figures(std::path::Path::new(&dir), &tent, triangle);
-    }
-    assert!(t2 > 0.8, "triangle: {t2} within 2 voxels");
-    assert!(best.2 < 0.5, "1D: {best:?}");
 }
 
-/// docs/transfer.md's figures: a noisy two-material sphere (values 0 and 1, σ = 0.1) under
-/// the best 1D tent and under the triangle, side by side, and its joint histogram with the
-/// triangle drawn over it.
+/// docs/transfer.md's figures: the phantom at σ = 0.08, larger, from an oblique view,
+/// under the best 1D tent and under the best triangle side by side, and its joint histogram
+/// with the triangle drawn over it.
 fn figures(dir: &std::path::Path, tent: &str, triangle: &str) {
-    let sphere = crate::material::phantom::NestedSpheres {
-        size: 64,
-        radii: [22.0, 0.0],
-        values: [0.0, 1.0, 1.0],
-        noise: 0.1,
+    let phantom = PlanarInterface {
+        size: [64, 64, 64],
+        at: 31.7,
+        values: [0.0, 0.6],
+        bias: 0.8,
+        noise: 0.08,
         seed: 11,
     }
     .build()
-    .unwrap()
-    .volume;
-    let volume = Arc::new(sphere);
+    .unwrap();
+    let volume = Arc::new(phantom);
     let shot = |tf: &str| {
         let text = format!(
             r#"{{"volume": {{"source": "phantom.nrrd"}}, "transfer_function": {tf},
-                "camera": {{"direction": [1, -0.6, 0.45], "up": [0, 0, 1]}},
+                "camera": {{"direction": [-1, -0.8, 0.5], "up": [0, 0, 1]}},
                 "image": {{"width": 320, "height": 320}},
                 "render": {{"step": 0.5, "shading": {{"enabled": true}}}}}}"#
         );
@@ -361,9 +406,8 @@ fn figures(dir: &std::path::Path, tent: &str, triangle: &str) {
     let tf = s.transfer_function.resolve().unwrap();
     let spec = s.transfer_function.two_d.as_ref().unwrap();
     let hist = crate::histogram2d::JointHistogram::of(&volume, 256, 256);
-    let table = crate::transfer::Table2d::new(spec, &tf, volume.range(), 1.0, 1.0, || {
-        hist.max_gradient
-    });
+    let table =
+        crate::transfer::Table2d::new(spec, &tf, volume.range(), 1.0, 1.0, || hist.max_gradient);
     hist.write_overlay_png(&dir.join("transfer-2d-histogram.png"), &table)
         .unwrap();
 }

@@ -62,7 +62,14 @@ impl Table2d {
         let normalize = voxel_length / unit;
         let gradient_range = spec.gradient_range.unwrap_or_else(|| {
             let top = largest_gradient() * normalize;
-            [0.0, if top > 0.0 && top.is_finite() { top } else { 1.0 }]
+            [
+                0.0,
+                if top > 0.0 && top.is_finite() {
+                    top
+                } else {
+                    1.0
+                },
+            ]
         });
         let [values, gradients] = spec.resolution;
         let span = range.max - range.min;

@@ -104,7 +104,10 @@ fn the_one_d_table_is_the_1d_table_times_the_gradient_factor() {
             let g = (0.5 * j as f64 / 63.0) as f32 / normalize;
             let want = lut.lookup(v) * go.factor(g);
             let got = t.lookup(v, g);
-            assert!((got - want).abs().max_element() < 2e-5, "{i} {j}: {got:?} {want:?}");
+            assert!(
+                (got - want).abs().max_element() < 2e-5,
+                "{i} {j}: {got:?} {want:?}"
+            );
         }
     }
 }
