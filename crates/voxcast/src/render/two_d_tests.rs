@@ -283,7 +283,7 @@ fn triangle(v0: f64, r: f64, g0: f64) -> String {
     format!(
         r#"{{"space": "data", "two_d": {{"gradient_range": [0, {top}], "primitives": [
             {{"kind": "triangle", "value": {v0}, "width": {}, "gradient": [{g0}, {top}],
-             "color": [1, 0.7, 0.3], "opacity": 0.5}}]}}}}"#,
+             "color": [1, 1, 1], "opacity": 0.5}}]}}}}"#,
         2.0 * r * top
     )
 }
@@ -292,7 +292,7 @@ fn triangle(v0: f64, r: f64, g0: f64) -> String {
 fn tent(c: f64, w: f64) -> String {
     format!(
         r#"{{"space": "data", "opacity": [[{}, 0], [{c}, 0.5], [{}, 0]],
-            "color": [[0, [1, 0.7, 0.3]]]}}"#,
+            "color": [[0, [1, 1, 1]]]}}"#,
         c - w,
         c + w
     )
