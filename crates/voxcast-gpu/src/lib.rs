@@ -15,6 +15,7 @@ mod labels;
 mod params;
 mod renderer;
 mod shader;
+mod two_d;
 
 pub use backend::AnyRenderer;
 pub use bricks::{plan_bricks, BrickPlan};

@@ -30,6 +30,8 @@ pub(crate) struct ShaderConfig {
     pub labels: u32,
     /// Labels by nearest grid point (else the largest interpolated indicator).
     pub label_nearest: bool,
+    /// A 2D transfer function classifies composite samples (two_d.wgsl).
+    pub two_d: bool,
 }
 
 /// Parameters, bindings, reconstruction, classification and shading.
@@ -38,6 +40,8 @@ const FIELD: &str = include_str!("shaders/field.wgsl");
 const RAYCAST: &str = include_str!("shaders/raycast.wgsl");
 /// Label maps: classification by label and its shading.
 const LABELS: &str = include_str!("shaders/labels.wgsl");
+/// Classification by a 2D transfer function.
+const TWO_D: &str = include_str!("shaders/two_d.wgsl");
 
 impl ShaderConfig {
     /// The full WGSL source.
@@ -64,6 +68,7 @@ impl ShaderConfig {
             ("INTEGRAL_SHININESS", self.integral_shininess),
             ("REFINE_BISECTION", self.bisection),
             ("LABEL_NEAREST", self.label_nearest),
+            ("TWO_D_ON", self.two_d),
         ];
         for (name, on) in flags {
             let _ = writeln!(s, "const {name}: bool = {on};");
@@ -71,6 +76,7 @@ impl ShaderConfig {
         s.push_str(FIELD);
         s.push_str(LABELS);
         s.push_str(RAYCAST);
+        s.push_str(TWO_D);
         s
     }
 }
@@ -107,6 +113,7 @@ mod tests {
                             // Label modes only composite; each one with both ways to classify.
                             labels: if mode == 0 { bits % 4 } else { 0 },
                             label_nearest: bits & 8 != 0,
+                            two_d: bits & 8 != 0,
                         };
                         let module = naga::front::wgsl::parse_str(&c.source())
                             .unwrap_or_else(|e| panic!("{c:?}: {}", e.emit_to_string(&c.source())));

@@ -181,6 +181,9 @@ fn segment(t: f32, len: f32, p: vec3f) -> vec4f {
     if LABELS != 0u {
         return label_segment(len, p);
     }
+    if TWO_D_ON {
+        return segment_two_d(t, len, p);
+    }
     var c: vec4f;
     if CLASSIFICATION == 0u {
         c = lookup(value(p));

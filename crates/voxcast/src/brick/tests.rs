@@ -43,6 +43,7 @@ fn scene(render: RenderSpec) -> Scene {
             materials: None,
             preset_file: None,
             colormap: None,
+            two_d: None,
         },
         camera: Default::default(),
         image: ImageSpec {

@@ -44,6 +44,7 @@ impl Integrator<'_> {
             && self.lossy.is_none()
             && self.labels.is_none()
             && self.gradient_opacity.is_none()
+            && self.two_d.is_none()
             // Shading through the vector Blinn-Phong, which takes integral exponents only.
             && self
                 .shader

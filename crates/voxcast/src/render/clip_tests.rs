@@ -47,6 +47,7 @@ fn ml_tf() -> TransferFunctionSpec {
         materials: None,
         preset_file: None,
         colormap: None,
+        two_d: None,
     }
 }
 
@@ -62,6 +63,7 @@ fn constant_tf(alpha0: f64) -> TransferFunctionSpec {
         materials: None,
         preset_file: None,
         colormap: None,
+        two_d: None,
     }
 }
 

@@ -57,6 +57,7 @@ fn tf(
         materials: None,
         preset_file: None,
         colormap: None,
+        two_d: None,
     }
 }
 

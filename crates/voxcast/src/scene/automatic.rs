@@ -65,6 +65,7 @@ impl Scene {
                 materials: None,
                 preset_file: None,
                 colormap: None,
+                two_d: None,
             },
         };
         let camera = if facts.oriented {
