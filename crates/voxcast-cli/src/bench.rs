@@ -88,10 +88,16 @@ struct BrickReport {
     brick_size: usize,
     bricks: usize,
     reads: u64,
+    read_bytes: u64,
     evictions: u64,
     resident: usize,
     charged_bytes: u64,
     peak_charged_bytes: u64,
+    decoded_reserved_bytes: u64,
+    chunk_decodes: u64,
+    chunk_hits: u64,
+    /// Per level: the bricks of the base level drawn from it this frame (`render.lod`).
+    lod_bricks: Vec<usize>,
 }
 
 /// The median of sorted, non-empty `v`.
@@ -201,10 +207,21 @@ pub fn run(args: Args) -> Result<()> {
                 brick_size: c.layout().size,
                 bricks: c.layout().count(),
                 reads: st.reads,
+                read_bytes: st.read_bytes,
                 evictions: st.evictions,
                 resident: st.resident,
                 charged_bytes: st.bytes,
                 peak_charged_bytes: st.peak_bytes,
+                decoded_reserved_bytes: st.decoded_reserved,
+                chunk_decodes: st.decodes,
+                chunk_hits: st.decode_hits,
+                lod_bricks: {
+                    let mut n = vec![0; c.levels()];
+                    for l in renderer.engine().lod_levels().unwrap_or_default() {
+                        n[l as usize] += 1;
+                    }
+                    n
+                },
             }
         }),
     };
@@ -243,8 +260,9 @@ pub fn run(args: Args) -> Result<()> {
     );
     if let Some(b) = &report.bricks {
         println!(
-            "bricks budget={} size={} count={} reads={} evictions={} resident={} charged={} peak_charged={}",
-            b.budget_bytes, b.brick_size, b.bricks, b.reads, b.evictions, b.resident, b.charged_bytes, b.peak_charged_bytes
+            "bricks budget={} size={} count={} reads={} read_bytes={} evictions={} resident={} charged={} peak_charged={} decoded_reserved={} chunk_decodes={} chunk_hits={} lod_bricks={:?}",
+            b.budget_bytes, b.brick_size, b.bricks, b.reads, b.read_bytes, b.evictions, b.resident, b.charged_bytes, b.peak_charged_bytes,
+            b.decoded_reserved_bytes, b.chunk_decodes, b.chunk_hits, b.lod_bricks
         );
     }
     println!(

@@ -3,16 +3,18 @@
 //!
 //! The rule: a store's full-resolution level is read into memory when its voxels take at most
 //! half the memory budget (the other half is the renderer's structures and the image);
-//! otherwise, or with `--bricked`, it is rendered from bricks held to the budget. The GPU
-//! path needs the volume in memory and says so.
+//! otherwise, or with `--bricked`, or with a level of detail other than level 0
+//! (`render.lod`, `--lod`), it is rendered from bricks held to the budget. The budget is
+//! `--memory-budget`, else the scene's `render.memory_budget`, else three quarters of the
+//! RAM. The GPU path needs the volume in memory and says so.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
-use voxcast::brick::BrickCache;
-use voxcast::scene::{Backend, VolumeFacts};
+use voxcast::brick::{BrickCache, BrickSource};
+use voxcast::scene::{Backend, ByteSize, Lod, VolumeFacts};
 use voxcast::{Renderer, Scene};
 use voxcast_zarr::{LevelSource, Store};
 
@@ -32,6 +34,31 @@ pub struct BrickArgs {
     /// between 16 and 256, else 64).
     #[arg(long, value_name = "CELLS")]
     pub brick_size: Option<usize>,
+    /// Level of detail: auto (per brick, the coarsest level whose voxels cover about a
+    /// pixel) or a level, 0 the finest (overrides the scene's render.lod).
+    #[arg(long, value_name = "auto|LEVEL")]
+    pub lod: Option<String>,
+}
+
+impl BrickArgs {
+    /// `--memory-budget` parsed, if given.
+    fn budget(&self) -> Result<Option<u64>> {
+        self.memory_budget
+            .as_deref()
+            .map(|s| crate::store::parse_bytes(s).context("--memory-budget"))
+            .transpose()
+    }
+
+    /// `--lod` parsed (as the scene key is), if given.
+    fn lod(&self) -> Result<Option<Lod>> {
+        self.lod
+            .as_deref()
+            .map(|s| {
+                serde_json::from_value::<Lod>(serde_json::Value::String(s.to_string()))
+                    .map_err(|e| anyhow::anyhow!("--lod: {e}"))
+            })
+            .transpose()
+    }
 }
 
 /// A store opened for bricked rendering.
@@ -60,6 +87,22 @@ fn store_of(path: &Path) -> Result<Option<(PathBuf, Option<Scene>)>> {
         .map(|p| (p, Some(scene))))
 }
 
+/// A store's levels opened as bricks, before any renderer.
+pub struct StoreBricks {
+    /// The scene, overrides applied.
+    pub scene: Scene,
+    /// The bricks of the levels it renders from, within the budget.
+    pub cache: Arc<BrickCache>,
+    /// The store.
+    pub store: Store,
+    /// Where it is.
+    pub path: PathBuf,
+    /// The memory budget, bytes.
+    pub budget: u64,
+    /// Time spent opening it.
+    pub load: Duration,
+}
+
 /// Opens `path` for bricked rendering when it is a store (or a scene naming one) that the
 /// rule sends to bricks; `None` when it renders the ordinary way.
 pub fn open(
@@ -68,36 +111,18 @@ pub fn open(
     overrides: &Overrides,
     threads: usize,
 ) -> Result<Option<Bricked>> {
-    let Some(path) = path else {
+    let Some(StoreBricks {
+        scene,
+        cache,
+        path: store_path,
+        store,
+        budget,
+        load,
+    }) = open_cache(path, args, overrides, false)?
+    else {
         return Ok(None);
     };
-    let Some((store_path, scene)) = store_of(path)? else {
-        if args.bricked {
-            bail!(
-                "--bricked: {} is not an OME-Zarr or Zarr store (nor a scene naming one)",
-                path.display()
-            );
-        }
-        return Ok(None);
-    };
-    let budget = crate::store::memory_budget(args.memory_budget.as_deref())?;
-    let t = Instant::now();
-    let store = Store::open(&store_path)?;
-    for w in &store.warnings {
-        eprintln!("voxcast: warning: {}: {w}", store_path.display());
-    }
-    let level = store.level(0)?.clone();
-    if !args.bricked && level.bytes() <= budget as u128 / 2 {
-        return Ok(None);
-    }
-    let mut scene = match scene {
-        Some(s) => s,
-        None => automatic_scene(&store, &store_path, budget)?,
-    };
-    overrides.apply(&mut scene)?;
-    scene
-        .validate()
-        .context("after the command-line overrides")?;
+    let level = &store.levels[0];
     match scene.render.backend {
         Backend::Gpu => bail!(
             "render.backend gpu: level 0 of {} is {:.1} GiB, more than half the {:.1} GiB memory budget, and the GPU path needs the volume in memory; render on the CPU (--backend cpu), which streams bricks, or raise --memory-budget",
@@ -111,6 +136,70 @@ pub fn open(
         ),
         Backend::Cpu => {}
     }
+    let t = Instant::now();
+    let renderer = Renderer::new_bricked(&scene, cache, threads)?;
+    Ok(Some(Bricked {
+        scene,
+        renderer,
+        load: load + t.elapsed(),
+    }))
+}
+
+/// [`open`] without the renderer: the scene and the bricks of a store the rule sends to
+/// bricks (`None` otherwise). With `all_levels`, every level of the store is in the cache
+/// (progressive frames draw missing bricks from coarser ones); else level 0 alone for
+/// `render.lod` 0.
+pub fn open_cache(
+    path: Option<&Path>,
+    args: &BrickArgs,
+    overrides: &Overrides,
+    all_levels: bool,
+) -> Result<Option<StoreBricks>> {
+    let Some(path) = path else {
+        return Ok(None);
+    };
+    let Some((store_path, scene)) = store_of(path)? else {
+        if args.bricked {
+            bail!(
+                "--bricked: {} is not an OME-Zarr or Zarr store (nor a scene naming one)",
+                path.display()
+            );
+        }
+        return Ok(None);
+    };
+    let flag = args.budget()?;
+    let budget = match flag.or(scene
+        .as_ref()
+        .and_then(|s| s.render.memory_budget.map(|b| b.0)))
+    {
+        Some(b) => b,
+        None => crate::store::memory_budget(None)?,
+    };
+    let lod = match args.lod()? {
+        Some(l) => l,
+        None => scene.as_ref().map_or(Lod::default(), |s| s.render.lod),
+    };
+    let t = Instant::now();
+    let store = Store::open(&store_path)?;
+    for w in &store.warnings {
+        eprintln!("voxcast: warning: {}: {w}", store_path.display());
+    }
+    let level = store.level(0)?.clone();
+    if !args.bricked && lod.is_finest() && level.bytes() <= budget as u128 / 2 {
+        return Ok(None);
+    }
+    let mut scene = match scene {
+        Some(s) => s,
+        None => automatic_scene(&store, &store_path, budget)?,
+    };
+    overrides.apply(&mut scene)?;
+    scene.render.lod = lod;
+    if let Some(b) = flag {
+        scene.render.memory_budget = Some(ByteSize(b));
+    }
+    scene
+        .validate()
+        .context("after the command-line overrides")?;
     let size = args.brick_size.unwrap_or_else(|| {
         let c = level.chunk;
         let edge = c[0];
@@ -120,37 +209,69 @@ pub fn open(
             64
         }
     });
-    let source = Arc::new(LevelSource::new(level)?);
-    let cache = BrickCache::new(source, size, scene.render.interpolation, budget)
+    // Level 0 alone, or, for another level of detail, every level (a fixed coarse level
+    // draws a progressive frame's missing bricks from the coarser ones).
+    let count = if lod.is_finest() && !all_levels {
+        1
+    } else {
+        store.levels.len()
+    };
+    if let Some(l) = lod.fixed().filter(|&l| l >= store.levels.len()) {
+        bail!(
+            "render.lod: level {l}, but {} has {} levels (0 = the finest)",
+            store_path.display(),
+            store.levels.len()
+        );
+    }
+    let sources = store.levels[..count]
+        .iter()
+        .map(|l| Ok(Arc::new(LevelSource::new(l.clone())?) as Arc<dyn BrickSource>))
+        .collect::<Result<Vec<_>>>()?;
+    let cache = BrickCache::new_levels(sources, size, scene.render.interpolation, budget)
         .context("--memory-budget")?;
+    let levels = match lod.fixed() {
+        Some(l) => format!("level {l}"),
+        None => format!("levels 0–{} (lod auto)", count - 1),
+    };
     eprintln!(
-        "voxcast: {} level 0 from bricks of {size}³ cells ({} bricks) within {:.0} MiB",
+        "voxcast: {} {levels} from bricks of {size}³ cells ({} bricks) within {:.0} MiB",
         store_path.display(),
-        cache.layout().count(),
+        (0..count)
+            .map(|l| cache.layout_of(l).count())
+            .sum::<usize>(),
         budget as f64 / (1u64 << 20) as f64
     );
-    let renderer = Renderer::new_bricked(&scene, Arc::new(cache), threads)?;
-    Ok(Some(Bricked {
+    Ok(Some(StoreBricks {
         scene,
-        renderer,
+        cache: Arc::new(cache),
+        store,
+        path: store_path,
+        budget,
         load: t.elapsed(),
     }))
 }
 
-/// The automatic scene of a store, chosen from the finest level that takes at most an eighth
-/// of the budget (and 256 MiB): its histogram stands for level 0's.
-fn automatic_scene(store: &Store, path: &Path, budget: u64) -> Result<Scene> {
+/// The finest level of a store that takes at most an eighth of the budget (and 256 MiB),
+/// read into memory: it stands for level 0 where voxels must be at hand (the automatic
+/// scene's histogram, the viewer's slices).
+pub fn proxy_level(store: &Store, path: &Path, budget: u64) -> Result<(usize, voxcast::Volume)> {
     let cap = (budget / 8).min(256 << 20) as u128;
     let k = (0..store.levels.len())
         .find(|&k| store.levels[k].bytes() <= cap)
         .with_context(|| {
             format!(
-                "{}: no level fits {} MiB to choose the transfer function from; give a scene file",
+                "{}: no level fits {} MiB to stand in for level 0; give a scene file",
                 path.display(),
                 cap >> 20
             )
         })?;
-    let proxy = store.read_level(k, budget)?;
+    Ok((k, store.read_level(k, budget)?))
+}
+
+/// The automatic scene of a store, chosen from [`proxy_level`]: its histogram stands for
+/// level 0's.
+fn automatic_scene(store: &Store, path: &Path, budget: u64) -> Result<Scene> {
+    let (k, proxy) = proxy_level(store, path, budget)?;
     let source = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
     let automatic = Scene::automatic(&source, &proxy, &VolumeFacts::default(), None);
     for note in &automatic.notes {

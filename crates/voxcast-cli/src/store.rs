@@ -57,27 +57,12 @@ impl PyramidArgs {
     }
 }
 
-/// Parses a byte count: `2GiB`, `512MiB`, `1.5G`, `800M`, `4096` (binary units either way).
+/// Parses a byte count: `2GiB`, `512MiB`, `1.5G`, `800M`, `4096` (binary units either way),
+/// as the scene's `render.memory_budget` is parsed.
 pub fn parse_bytes(s: &str) -> Result<u64> {
-    let t = s.trim();
-    let split = t
-        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .unwrap_or(t.len());
-    let (num, unit) = t.split_at(split);
-    let n: f64 = num
-        .parse()
-        .ok()
-        .filter(|n: &f64| n.is_finite() && *n > 0.0)
-        .with_context(|| format!("'{s}' is not a size such as 2GiB or 512MiB"))?;
-    let scale = match unit.trim().to_ascii_lowercase().as_str() {
-        "" | "b" => 1u64,
-        "k" | "kb" | "kib" => 1 << 10,
-        "m" | "mb" | "mib" => 1 << 20,
-        "g" | "gb" | "gib" => 1 << 30,
-        "t" | "tb" | "tib" => 1 << 40,
-        other => bail!("'{s}': unknown unit '{other}' (use KiB, MiB, GiB or TiB)"),
-    };
-    Ok((n * scale as f64) as u64)
+    voxcast::scene::ByteSize::parse(s)
+        .map(|b| b.0)
+        .map_err(anyhow::Error::msg)
 }
 
 /// The memory budget: `--memory-budget` when given, else three quarters of the RAM.

@@ -3,11 +3,13 @@
 
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use voxcast::scene::Backend;
 use voxcast_view::{BackendChoice, Viewer, ViewerConfig};
 
+use crate::bricked::BrickArgs;
 use crate::overrides::Overrides;
 
 /// Arguments of `voxcast view`.
@@ -33,12 +35,35 @@ pub struct Args {
     pub threads: usize,
     #[command(flatten)]
     pub overrides: Overrides,
+    #[command(flatten)]
+    pub bricks: BrickArgs,
 }
 
 /// Runs the command: serves until the process is stopped.
 pub fn run(args: Args) -> Result<()> {
-    let opened = crate::input::open(args.input.as_deref(), args.demo, &args.overrides)?;
-    let (scene, volume) = (opened.scene, opened.volume);
+    // A store over the memory rule (as for `render`) is viewed from bricks of every level
+    // (coarse passes draw from the coarser ones); its voxels at hand are a coarse level's.
+    let bricked = match args.demo {
+        true => None,
+        false => {
+            crate::bricked::open_cache(args.input.as_deref(), &args.bricks, &args.overrides, true)?
+        }
+    };
+    let (scene, volume, bricks) = match bricked {
+        Some(b) => {
+            let (k, proxy) = crate::bricked::proxy_level(&b.store, &b.path, b.budget)?;
+            eprintln!(
+                "voxcast: the 3D view renders {} from bricks on the CPU; the histogram, slices and probe show level {k} ({:?})",
+                b.path.display(),
+                proxy.grid().dims
+            );
+            (b.scene, Arc::new(proxy), Some(b.cache))
+        }
+        None => {
+            let opened = crate::input::open(args.input.as_deref(), args.demo, &args.overrides)?;
+            (opened.scene, opened.volume, None)
+        }
+    };
     let ip = args.bind.unwrap_or(IpAddr::from([127, 0, 0, 1]));
     if ip.is_unspecified() {
         bail!("--bind {ip}: give the one address to listen on, not every address");
@@ -49,10 +74,13 @@ pub fn run(args: Args) -> Result<()> {
              and has the URL (its token) can see this volume"
         );
     }
+    let bricked = bricks.is_some();
     let mut config = ViewerConfig::new(scene.clone(), volume);
+    config.bricks = bricks;
     config.bind = SocketAddr::new(ip, args.port);
     config.threads = args.threads;
     config.backend = match scene.render.backend {
+        _ if bricked => BackendChoice::Cpu,
         Backend::Cpu => BackendChoice::Cpu,
         Backend::Gpu => BackendChoice::Gpu,
         Backend::Auto => BackendChoice::Auto,

@@ -74,6 +74,18 @@ impl Engine {
         }
     }
 
+    /// Prepares `scene` over a store's bricks (the CPU: the GPU path needs the volume in
+    /// memory), sharing `cache` and its budget with every other session.
+    pub fn open_bricked(
+        scene: &Scene,
+        cache: Arc<voxcast::brick::BrickCache>,
+        threads: usize,
+    ) -> Result<Engine> {
+        let mut scene = scene.clone();
+        scene.render.backend = Backend::Cpu;
+        Ok(Engine::Cpu(Renderer::new_bricked(&scene, cache, threads)?))
+    }
+
     /// The engine renderer holding the scene-side state.
     pub fn renderer(&self) -> &Renderer {
         match self {
@@ -127,9 +139,18 @@ impl Engine {
     }
 
     /// Renders the current scene; `None` when `cancel` was set before the frame was done
-    /// (the GPU path looks at it only before it starts).
-    pub fn render(&mut self, cancel: &AtomicBool) -> Result<Option<Frame>> {
+    /// (the GPU path looks at it only before it starts). From bricks, a coarse pass (`full`
+    /// false) is a progressive frame: bricks not resident are drawn from coarser resident
+    /// levels, and only the coarsest level's missing bricks are read.
+    pub fn render(&mut self, cancel: &AtomicBool, full: bool) -> Result<Option<Frame>> {
         match self {
+            // From bricks: a frame whose bricks exceed the budget, or a corrupt chunk, is
+            // the page's error rather than a blank frame.
+            Engine::Cpu(r) if r.brick_cache().is_some() => Ok(if full {
+                r.render_bricked(None, Some(cancel))?
+            } else {
+                r.render_progressive(Some(cancel))?
+            }),
             Engine::Cpu(r) => Ok(r.render_cancellable(None, cancel)),
             Engine::Gpu(r) => {
                 if cancel.load(std::sync::atomic::Ordering::Relaxed) {

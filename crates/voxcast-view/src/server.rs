@@ -26,8 +26,12 @@ use crate::{assets, histogram, slices};
 pub struct ViewerConfig {
     /// The starting scene (its volume is the one served; its view the page's first).
     pub scene: Scene,
-    /// The scene's volume, loaded.
+    /// The scene's volume, loaded (with `bricks`: a coarse level standing in for it, for
+    /// the histogram, the slices and the probe).
     pub volume: Arc<Volume>,
+    /// A store's levels as bricks within a memory budget: the 3D view renders from them on
+    /// the CPU instead of from `volume`.
+    pub bricks: Option<Arc<voxcast::brick::BrickCache>>,
     /// The address to listen on (port 0: any free port).
     pub bind: SocketAddr,
     /// Where frames render.
@@ -49,6 +53,7 @@ impl ViewerConfig {
         ViewerConfig {
             scene,
             volume,
+            bricks: None,
             bind: SocketAddr::from(([127, 0, 0, 1], 0)),
             backend: BackendChoice::Cpu,
             threads: 0,
@@ -63,6 +68,7 @@ impl ViewerConfig {
 pub(crate) struct Shared {
     pub scene: Scene,
     pub volume: Arc<Volume>,
+    pub bricks: Option<Arc<voxcast::brick::BrickCache>>,
     pub hello: String,
     pub limits: Limits,
     pub backend: BackendChoice,
@@ -137,6 +143,7 @@ impl Viewer {
             page: assets::page(),
             scene,
             volume: config.volume,
+            bricks: config.bricks,
             hello,
             limits: config.limits,
             backend: config.backend,

@@ -261,12 +261,15 @@ fn worker(slot: &Slot, shared: &Shared, tx: &mpsc::Sender<Message>) {
             let start = Instant::now();
             let prepared = match engine.as_mut() {
                 Some(e) => e.apply(&scene),
-                None => Engine::open(
-                    &scene,
-                    shared.volume.clone(),
-                    shared.backend,
-                    shared.threads,
-                )
+                None => match &shared.bricks {
+                    Some(cache) => Engine::open_bricked(&scene, cache.clone(), shared.threads),
+                    None => Engine::open(
+                        &scene,
+                        shared.volume.clone(),
+                        shared.backend,
+                        shared.threads,
+                    ),
+                }
                 .map(|e| {
                     engine = Some(e);
                 }),
@@ -278,7 +281,7 @@ fn worker(slot: &Slot, shared: &Shared, tx: &mpsc::Sender<Message>) {
             let Some(e) = engine.as_mut() else { break };
             let prepare_ms = ms(start);
             let start = Instant::now();
-            let frame = match e.render(&job.cancel) {
+            let frame = match e.render(&job.cancel, pass.full) {
                 Ok(Some(f)) => f,
                 Ok(None) => {
                     shared.note_cancelled();

@@ -2,9 +2,13 @@
 //! from the level's per-chunk [`Summary`], so that bricks the transfer function hides are
 //! known without decoding them.
 
-use voxcast::brick::BrickSource;
+use std::sync::Arc;
+
+use voxcast::brick::{BrickSource, DecodeStats};
 use voxcast::{Grid, Result, ValueRange, VoxelType};
 
+use crate::chunk_cache::{ChunkCache, Decoded};
+use crate::read::StoreVoxel;
 use crate::store::{err, Level};
 use crate::summary::Summary;
 use crate::with_type;
@@ -13,6 +17,7 @@ use crate::with_type;
 pub struct LevelSource {
     level: Level,
     summary: Summary,
+    chunks: ChunkCache,
 }
 
 impl LevelSource {
@@ -28,7 +33,11 @@ impl LevelSource {
             ));
         }
         let summary = Summary::load(&level)?;
-        Ok(LevelSource { level, summary })
+        Ok(LevelSource {
+            level,
+            summary,
+            chunks: ChunkCache::default(),
+        })
     }
 
     /// The level.
@@ -63,14 +72,29 @@ impl BrickSource for LevelSource {
 
     fn read_box(&self, lo: [usize; 3], hi: [usize; 3], out: &mut [f32]) -> Result<()> {
         let (lo, hi) = (lo.map(|c| c as u64), hi.map(|c| c as u64));
-        with_type!(self.level.voxel_type, T, {
-            let mut typed = vec![T::default(); out.len()];
-            self.level.read_region_into::<T>(lo, hi, &mut typed)?;
-            for (o, v) in out.iter_mut().zip(typed) {
-                *o = voxcast::volume::Voxel::to_f32(v);
-            }
-        });
-        Ok(())
+        let dims = self.level.dims;
+        let n: u64 = (0..3).map(|a| hi[a].saturating_sub(lo[a])).product();
+        if (0..3).any(|a| lo[a] >= hi[a] || hi[a] > dims[a]) || out.len() as u64 != n {
+            return Err(err(
+                &self.level.store,
+                format!(
+                    "box {lo:?}..{hi:?} is empty or outside level '{}' ({dims:?})",
+                    self.level.path
+                ),
+            ));
+        }
+        with_type!(self.level.voxel_type, T, self.read_box_as::<T>(lo, hi, out))
+    }
+
+    fn reserve_decoded(&self, bytes: u64) -> u64 {
+        // Never more than the level's whole decoded size.
+        let held = bytes.min(self.level.bytes().min(u64::MAX as u128) as u64);
+        self.chunks.set_capacity(held);
+        held
+    }
+
+    fn decode_stats(&self) -> DecodeStats {
+        self.chunks.stats()
     }
 
     fn bounds(&self, lo: [usize; 3], hi: [usize; 3]) -> Option<[f32; 2]> {
@@ -99,6 +123,68 @@ impl BrickSource for LevelSource {
 
     fn describe(&self) -> String {
         format!("{} level '{}'", self.level.store.display(), self.level.path)
+    }
+}
+
+impl LevelSource {
+    /// [`BrickSource::read_box`] for voxels of type `T`: chunk by chunk, sequentially (the
+    /// brick cache loads bricks in parallel), each chunk decoded whole once and kept in the
+    /// decoded-chunk cache for the neighbouring bricks that share it.
+    fn read_box_as<T: StoreVoxel>(
+        &self,
+        lo: [u64; 3],
+        hi: [u64; 3],
+        out: &mut [f32],
+    ) -> Result<()> {
+        let level = &self.level;
+        let c = level.chunk;
+        let n = [0, 1, 2].map(|a| (hi[a] - lo[a]) as usize);
+        let first = [0, 1, 2].map(|a| lo[a] / c[a]);
+        let last = [0, 1, 2].map(|a| (hi[a] - 1) / c[a]);
+        for cz in first[2]..=last[2] {
+            for cy in first[1]..=last[1] {
+                for cx in first[0]..=last[0] {
+                    let chunk = [cx, cy, cz];
+                    let origin = [0, 1, 2].map(|a| chunk[a] * c[a]);
+                    // The chunk's box inside the level (edge chunks are cut at the faces).
+                    let end = [0, 1, 2].map(|a| (origin[a] + c[a]).min(level.dims[a]));
+                    let w = [0, 1, 2].map(|a| (end[a] - origin[a]) as usize);
+                    let decoded = self.chunks.get_or_decode(chunk, || {
+                        let local = level.array_subset([0; 3], w.map(|e| e as u64));
+                        let data: Vec<T> = level
+                            .array
+                            .retrieve_chunk_subset(&level.array_indices(chunk), &local)
+                            .map_err(|e| level.chunk_error(chunk, e))?;
+                        if data.len() != w[0] * w[1] * w[2] {
+                            return Err(level.chunk_error(chunk, "decoded to the wrong size"));
+                        }
+                        let bytes = (data.len() * std::mem::size_of::<T>()) as u64;
+                        Ok((Arc::new(data) as Decoded, bytes))
+                    })?;
+                    let data = decoded
+                        .downcast_ref::<Vec<T>>()
+                        .ok_or_else(|| level.chunk_error(chunk, "cached as another type"))?;
+                    // The part of the chunk inside the box.
+                    let b0 = [0, 1, 2].map(|a| origin[a].max(lo[a]));
+                    let b1 = [0, 1, 2].map(|a| end[a].min(hi[a]));
+                    let run = (b1[0] - b0[0]) as usize;
+                    for z in b0[2]..b1[2] {
+                        for y in b0[1]..b1[1] {
+                            let src = ((z - origin[2]) as usize * w[1] + (y - origin[1]) as usize)
+                                * w[0]
+                                + (b0[0] - origin[0]) as usize;
+                            let dst = ((z - lo[2]) as usize * n[1] + (y - lo[1]) as usize) * n[0]
+                                + (b0[0] - lo[0]) as usize;
+                            for (o, &v) in out[dst..dst + run].iter_mut().zip(&data[src..src + run])
+                            {
+                                *o = voxcast::volume::Voxel::to_f32(v);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 }
 

@@ -11,6 +11,7 @@
 //! See `docs/formats.md` (OME-Zarr) for the conventions.
 
 mod bricks;
+mod chunk_cache;
 mod downsample;
 mod ingest;
 pub mod metadata;

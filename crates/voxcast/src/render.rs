@@ -755,6 +755,7 @@ fn jitter(seed: u64, x: u32, y: u32) -> f32 {
 
 mod bricked;
 mod kernel;
+mod lod;
 mod rays;
 mod tiles;
 

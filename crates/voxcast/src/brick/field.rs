@@ -43,6 +43,8 @@ pub struct BrickedField<'a, F: Field> {
 enum Located<'f, F> {
     Brick(&'f F, Vec3A),
     Constant(f32),
+    /// In a brick that is not resident (the brick's constant stands in).
+    Missing(f32),
 }
 
 impl<'a, F: Field> BrickedField<'a, F> {
@@ -70,28 +72,93 @@ impl<'a, F: Field> BrickedField<'a, F> {
         }
     }
 
+    /// The brick of p (its index in the layout).
     #[inline(always)]
-    fn locate(&self, p: Vec3A) -> Located<'_, F> {
+    fn brick_of(&self, p: Vec3A) -> usize {
         let ([i, j, k], _) = cells(p, self.limit);
         let s = self.layout.shift;
-        let b = self
-            .layout
-            .index([(i >> s) as usize, (j >> s) as usize, (k >> s) as usize]);
+        self.layout
+            .index([(i >> s) as usize, (j >> s) as usize, (k >> s) as usize])
+    }
+
+    /// Where p is reconstructed; with `record`, a resident or missing brick is marked
+    /// touched and a missing one marks the frame missed.
+    #[inline(always)]
+    fn lookup(&self, p: Vec3A, record: bool) -> Located<'_, F> {
+        let b = self.brick_of(p);
         match self.table[b] {
             Snapshot::EMPTY => Located::Constant(self.constants[b]),
             slot => {
-                let t = &self.touched[b];
-                if !t.load(Ordering::Relaxed) {
-                    t.store(true, Ordering::Relaxed);
+                if record {
+                    let t = &self.touched[b];
+                    if !t.load(Ordering::Relaxed) {
+                        t.store(true, Ordering::Relaxed);
+                    }
                 }
                 if slot == Snapshot::MISSING {
-                    self.missed.store(true, Ordering::Relaxed);
-                    Located::Constant(self.constants[b])
+                    if record {
+                        self.missed.store(true, Ordering::Relaxed);
+                    }
+                    Located::Missing(self.constants[b])
                 } else {
                     let (f, o) = &self.fields[slot as usize];
                     Located::Brick(f, *o)
                 }
             }
+        }
+    }
+
+    #[inline(always)]
+    fn locate(&self, p: Vec3A) -> Located<'_, F> {
+        self.lookup(p, true)
+    }
+
+    /// Marks p's brick touched (a level that must be read for the frame to be whole).
+    pub(crate) fn touch(&self, p: Vec3A) {
+        let b = self.brick_of(p);
+        if self.table[b] != Snapshot::EMPTY {
+            self.touched[b].store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// The value at p when this level answers it (its brick resident or empty), recording
+    /// the brick as [`Field::value`] does when `record`; `None` when the brick is missing.
+    #[inline]
+    pub(crate) fn try_value(&self, p: Vec3A, record: bool) -> Option<f32> {
+        match self.lookup(p, record) {
+            Located::Brick(f, o) => Some(self.value_in(f, o, p)),
+            Located::Constant(v) => Some(v),
+            Located::Missing(_) => None,
+        }
+    }
+
+    /// [`Field::classified`] when this level answers p (see [`BrickedField::try_value`]).
+    #[inline]
+    pub(crate) fn try_classified<C: Fn(f32) -> Vec4>(
+        &self,
+        p: Vec3A,
+        classify: &C,
+        record: bool,
+    ) -> Option<Vec4> {
+        match self.lookup(p, record) {
+            Located::Brick(f, o) => Some(f.classified(self.prepare(p) - o, classify)),
+            Located::Constant(v) => Some(classify(v)),
+            Located::Missing(_) => None,
+        }
+    }
+
+    /// [`Field::gradient`] when this level answers p (see [`BrickedField::try_value`]).
+    #[inline]
+    pub(crate) fn try_gradient(
+        &self,
+        p: Vec3A,
+        inv_two_spacing: Vec3A,
+        record: bool,
+    ) -> Option<Vec3A> {
+        match self.lookup(p, record) {
+            Located::Brick(f, o) => Some(self.gradient_in(f, o, p, inv_two_spacing)),
+            Located::Constant(_) => Some(Vec3A::ZERO),
+            Located::Missing(_) => None,
         }
     }
 
@@ -133,7 +200,7 @@ impl<F: Field> Field for BrickedField<'_, F> {
     fn value(&self, p: Vec3A) -> f32 {
         match self.locate(p) {
             Located::Brick(f, o) => self.value_in(f, o, p),
-            Located::Constant(v) => v,
+            Located::Constant(v) | Located::Missing(v) => v,
         }
     }
 
@@ -141,16 +208,23 @@ impl<F: Field> Field for BrickedField<'_, F> {
     fn classified<C: Fn(f32) -> Vec4>(&self, p: Vec3A, classify: &C) -> Vec4 {
         match self.locate(p) {
             Located::Brick(f, o) => f.classified(self.prepare(p) - o, classify),
-            Located::Constant(v) => classify(v),
+            Located::Constant(v) | Located::Missing(v) => classify(v),
         }
     }
 
     #[inline]
     fn gradient(&self, p: Vec3A, inv_two_spacing: Vec3A) -> Vec3A {
-        let (f, o) = match self.locate(p) {
-            Located::Brick(f, o) => (f, o),
-            Located::Constant(_) => return Vec3A::ZERO,
-        };
+        match self.locate(p) {
+            Located::Brick(f, o) => self.gradient_in(f, o, p, inv_two_spacing),
+            Located::Constant(_) | Located::Missing(_) => Vec3A::ZERO,
+        }
+    }
+}
+
+impl<F: Field> BrickedField<'_, F> {
+    /// The gradient at p reconstructed in brick `f` (first grid point `o`).
+    #[inline]
+    fn gradient_in(&self, f: &F, o: Vec3A, p: Vec3A, inv_two_spacing: Vec3A) -> Vec3A {
         if self.filter == Interpolation::Trilinear {
             // Trilinear's own gradient for interior cells (the brick's cell is interior
             // exactly when the level's is: the apron is 2 wherever the brick is not cut at a

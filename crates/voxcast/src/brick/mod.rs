@@ -9,13 +9,15 @@ mod cache;
 mod field;
 mod intervals;
 mod layout;
+mod lod_field;
 mod source;
 
-pub use cache::{BrickCache, CacheStats, Snapshot};
+pub use cache::{BrickCache, BrickKey, CacheStats, Snapshot};
 pub use field::BrickedField;
 pub use intervals::BrickIntervals;
 pub use layout::{BrickLayout, PREFILTER_MARGIN};
-pub use source::{BrickSource, VolumeSource};
+pub use lod_field::{LevelMap, LodField};
+pub use source::{BrickSource, DecodeStats, VolumeSource};
 
 #[cfg(test)]
 mod tests;

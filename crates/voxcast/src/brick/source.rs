@@ -35,6 +35,31 @@ pub trait BrickSource: Send + Sync {
 
     /// The source in words, for messages ("ct.ome.zarr level '0'").
     fn describe(&self) -> String;
+
+    /// Lets the source keep up to `bytes` of decoded data between reads (store chunks that
+    /// neighbouring bricks share), returning the most it will hold: the brick cache charges
+    /// that against its budget. Default: keeps nothing.
+    fn reserve_decoded(&self, _bytes: u64) -> u64 {
+        0
+    }
+
+    /// What the source's cache of decoded data has done (zero for sources without one).
+    fn decode_stats(&self) -> DecodeStats {
+        DecodeStats::default()
+    }
+}
+
+/// What a source's cache of decoded store data has done (for reports and tests).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DecodeStats {
+    /// Chunks decoded.
+    pub decodes: u64,
+    /// Chunk reads answered from the cache.
+    pub hits: u64,
+    /// Chunks evicted.
+    pub evictions: u64,
+    /// Bytes of decoded chunks held now.
+    pub held_bytes: u64,
 }
 
 /// A volume in memory as a brick source (tests, and the reference a store is compared to).

@@ -367,3 +367,63 @@ fn a_budget_for_one_view_evicts_the_last_views_bricks_and_stays_exact() {
     }
     assert!(cache.stats().evictions > 0, "{:?}", cache.stats());
 }
+
+#[test]
+fn levels_share_one_budget_and_one_least_recently_used_order() {
+    let fine = volume();
+    let coarse = Arc::new(
+        Generator::MarschnerLobb
+            .generate([21, 17, 24], VoxelType::U16)
+            .unwrap(),
+    );
+    let sources = || -> Vec<Arc<dyn BrickSource>> {
+        vec![
+            Arc::new(VolumeSource::new(fine.clone(), 8).unwrap()),
+            Arc::new(VolumeSource::new(coarse.clone(), 8).unwrap()),
+        ]
+    };
+    let all = |cache: &BrickCache, level: usize| -> Vec<BrickKey> {
+        (0..cache.layout_of(level).count())
+            .map(|i| (level, i))
+            .collect()
+    };
+    // The budget that holds level 0 whole (and both levels' tables), not level 1 besides.
+    let roomy = BrickCache::new_levels(sources(), 16, Interpolation::Trilinear, 1 << 30).unwrap();
+    assert_eq!(roomy.levels(), 2);
+    roomy.ensure_keys(&all(&roomy, 0)).unwrap();
+    let budget = roomy.stats().bytes;
+    let cache = BrickCache::new_levels(sources(), 16, Interpolation::Trilinear, budget).unwrap();
+    cache.ensure_keys(&all(&cache, 0)).unwrap();
+    assert_eq!(cache.stats().evictions, 0);
+    cache.ensure_keys(&all(&cache, 1)).unwrap();
+    let st = cache.stats();
+    assert!(
+        st.evictions > 0,
+        "level 1 fits only by evicting level 0: {st:?}"
+    );
+    assert!(
+        st.bytes <= budget && st.peak_bytes <= budget,
+        "{st:?} over {budget}"
+    );
+    let none = vec![false; cache.layout_of(1).count()];
+    assert_eq!(
+        cache.snapshot_of(1, &none).bricks.len(),
+        cache.layout_of(1).count()
+    );
+    let none = vec![false; cache.layout_of(0).count()];
+    let left = cache.snapshot_of(0, &none).bricks.len();
+    assert!(
+        left < cache.layout_of(0).count(),
+        "{left} level-0 bricks left"
+    );
+    // Every brick read is counted, of both levels: level 0 as in the roomy cache, plus
+    // level 1's voxels (with their aprons) and metadata.
+    let l1 = cache.layout_of(1);
+    let level1: u64 = (0..l1.count())
+        .map(|i| {
+            let (lo, hi) = l1.voxel_box(l1.coords(i));
+            ((0..3).map(|a| hi[a] - lo[a]).product::<usize>() * 4 + 160) as u64
+        })
+        .sum();
+    assert_eq!(st.read_bytes, roomy.stats().read_bytes + level1);
+}

@@ -12,21 +12,24 @@ use std::sync::{Arc, Mutex};
 use glam::Vec3A;
 
 use super::{place_camera, tables, Frame, Progress, Renderer};
-use crate::brick::{BrickCache, BrickIntervals, BrickedField};
+use crate::brick::{BrickCache, BrickIntervals, BrickKey, BrickedField};
 use crate::error::{Error, Result};
 use crate::interval::WholeRay;
 use crate::sample::{BSplineKernel, CatmullRomKernel, Cubic, Interpolation, Nearest, Trilinear};
-use crate::scene::{Mode, Scene};
+use crate::scene::{Lod, Mode, Scene};
 use crate::transfer::{Classification, Lut};
 use crate::volume::Volume;
 
 /// Passes after which a frame that still misses bricks is an error (each pass reads every
 /// brick the previous one missed, so two suffice unless isosurface refinement wanders).
-const MAX_PASSES: usize = 8;
+pub(super) const MAX_PASSES: usize = 8;
 
-/// A renderer's bricks: the cache and the last frame's failure, if any.
+/// A renderer's bricks: the cache, the level the renderer's volume is, and the last
+/// frame's failure, if any.
 pub(crate) struct Bricks {
-    cache: Arc<BrickCache>,
+    pub(super) cache: Arc<BrickCache>,
+    /// The base level: the renderer's volume, its rays and its sample lattice.
+    pub(super) level: usize,
     failure: Mutex<Option<String>>,
 }
 
@@ -82,7 +85,8 @@ macro_rules! with_brick_fields {
 impl Renderer {
     /// Resolves `scene` against the level behind `cache`, whose voxels stay in the cache's
     /// source: frames read the bricks they need within the cache's budget. The cache's filter
-    /// must be the scene's.
+    /// must be the scene's. The renderer's volume is level `render.lod` of the cache (level
+    /// 0 for `auto`, whose samples then come from the level each brick chooses).
     pub fn new_bricked(scene: &Scene, cache: Arc<BrickCache>, threads: usize) -> Result<Renderer> {
         scene.validate()?;
         if cache.filter() != scene.render.interpolation {
@@ -95,7 +99,19 @@ impl Renderer {
                 ),
             ));
         }
-        let source = cache.source();
+        let level = scene.render.lod.fixed().unwrap_or(0);
+        if level >= cache.levels() {
+            return Err(Error::invalid(
+                "render.lod",
+                format!(
+                    "level {level}, but {} has {} level{} (0 = the finest)",
+                    cache.source().describe(),
+                    cache.levels(),
+                    if cache.levels() == 1 { "" } else { "s" }
+                ),
+            ));
+        }
+        let source = cache.source_of(level);
         let volume = Arc::new(Volume::without_voxels(
             source.grid(),
             source.voxel_type(),
@@ -128,6 +144,7 @@ impl Renderer {
             pool,
             bricks: Some(Bricks {
                 cache,
+                level,
                 failure: Mutex::new(None),
             }),
         })
@@ -158,19 +175,19 @@ impl Renderer {
             return Ok(self.render_until(progress, cancel));
         };
         let cache = &bricks.cache;
-        let layout = cache.layout();
+        if self.scene.render.lod == Lod::Auto && cache.levels() > 1 {
+            return self.render_lod(bricks, progress, cancel, false);
+        }
+        let level = bricks.level;
+        let layout = cache.layout_of(level);
         let filter = cache.filter();
-        let skip = self.empty_bricks(cache);
+        let skip = self.empty_bricks(cache, level);
         // Stretches through empty bricks are skipped whole, unless Russian roulette is on
         // (its draws are per sample taken, so skipping would change which rays survive).
         let skipping = skip.iter().any(|&s| s) && !self.scene.render.acceleration.rr;
-        let constants: Vec<f32> = cache
-            .bounds()
-            .iter()
-            .map(|b| if b[0].is_finite() { b[0] } else { 0.0 })
-            .collect();
+        let constants = stand_ins(cache, level);
         for _ in 0..MAX_PASSES {
-            let snapshot = cache.snapshot(&skip);
+            let snapshot = cache.snapshot_of(level, &skip);
             let touched: Vec<AtomicBool> = (0..layout.count())
                 .map(|_| AtomicBool::new(false))
                 .collect();
@@ -192,12 +209,13 @@ impl Renderer {
             if !missed.load(Ordering::Relaxed) {
                 return Ok(Some(frame));
             }
-            let wanted: Vec<usize> = (0..touched.len())
+            let wanted: Vec<BrickKey> = (0..touched.len())
                 .filter(|&i| touched[i].load(Ordering::Relaxed) && skip.get(i) != Some(&true))
+                .map(|i| (level, i))
                 .collect();
             // Release this pass's hold on the bricks, so that evicting them frees memory.
             drop(snapshot);
-            self.pool.install(|| cache.ensure(&wanted))?;
+            self.pool.install(|| cache.ensure_keys(&wanted))?;
         }
         Err(Error::Unsupported(format!(
             "a frame of {} still missed bricks after {MAX_PASSES} passes",
@@ -234,17 +252,17 @@ impl Renderer {
     /// under post- or pre-classification (a sample whose value has zero opacity adds nothing),
     /// with the brick's bounds known and mapped to zero opacity by the one-step table.
     /// Tricubic's coefficients are not bounded by the data's, so it reads every brick.
-    fn empty_bricks(&self, cache: &BrickCache) -> Vec<bool> {
+    pub(super) fn empty_bricks(&self, cache: &BrickCache, level: usize) -> Vec<bool> {
         let r = &self.scene.render;
         let skips = r.mode == Mode::Composite
             && matches!(r.classification, Classification::Post | Classification::Pre)
             && r.interpolation != Interpolation::Tricubic;
         if !skips {
-            return vec![false; cache.layout().count()];
+            return vec![false; cache.layout_of(level).count()];
         }
         let visible = VisibleRanges::new(&self.lut);
         cache
-            .bounds()
+            .bounds_of(level)
             .iter()
             .map(|&[lo, hi]| {
                 if !(lo <= hi) {
@@ -255,6 +273,16 @@ impl Renderer {
             })
             .collect()
     }
+}
+
+/// Per brick of `level`: the value its samples take while it is not read (its lower bound,
+/// which an empty brick's transfer function maps to zero opacity; 0 where unknown).
+pub(super) fn stand_ins(cache: &BrickCache, level: usize) -> Vec<f32> {
+    cache
+        .bounds_of(level)
+        .iter()
+        .map(|b| if b[0].is_finite() { b[0] } else { 0.0 })
+        .collect()
 }
 
 /// Which value ranges a table shows: a prefix count of its visible entries.

@@ -17,10 +17,12 @@ use crate::volume::{Volume, VoxelType};
 
 mod acceleration;
 mod automatic;
+mod streaming;
 mod validate;
 
 pub use acceleration::Acceleration;
 pub use automatic::{AutomaticScene, VolumeFacts};
+pub use streaming::{ByteSize, Lod};
 
 /// A complete scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -398,6 +400,12 @@ pub struct RenderSpec {
     /// Clipping: a crop box and planes (see [`crate::clip`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub clip: Option<crate::clip::ClipSpec>,
+    /// Bytes a store's bricks may take ("2GiB"; absent: three quarters of the RAM).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub memory_budget: Option<ByteSize>,
+    /// Level of detail of a multiscale store: a level (0 = finest) or `auto`, per brick.
+    #[serde(skip_serializing_if = "Lod::is_finest")]
+    pub lod: Lod,
 }
 
 impl Default for RenderSpec {
@@ -422,6 +430,8 @@ impl Default for RenderSpec {
             homogeneity_threshold: 0.01,
             beta_threshold: 0.1,
             clip: None,
+            memory_budget: None,
+            lod: Lod::Level(0),
         }
     }
 }
