@@ -168,6 +168,32 @@ mod tests {
     }
 
     #[test]
+    fn scene_errors_name_the_key() {
+        let scene = |render: &str| {
+            let text =
+                format!(r#"{{"volume": {{"source": "marschner-lobb"}}, "render": {render}}}"#);
+            crate::scene::Scene::from_json(&text, std::path::Path::new("."))
+        };
+        let s = scene(r#"{"memory_budget": "512MiB", "lod": "auto"}"#).unwrap();
+        assert_eq!(s.render.memory_budget, Some(ByteSize(512 << 20)));
+        assert_eq!(s.render.lod, Lod::Auto);
+        let s = scene("{}").unwrap();
+        assert_eq!(
+            (s.render.memory_budget, s.render.lod),
+            (None, Lod::Level(0))
+        );
+        let e = scene(r#"{"memory_budget": "2 parsecs"}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("render.memory_budget") && e.contains("parsecs"),
+            "{e}"
+        );
+        let e = scene(r#"{"lod": "finest"}"#).unwrap_err().to_string();
+        assert!(e.contains("render.lod") && e.contains("finest"), "{e}");
+    }
+
+    #[test]
     fn lod_parses_auto_and_levels() {
         assert_eq!(serde_json::from_str::<Lod>("\"auto\"").unwrap(), Lod::Auto);
         assert_eq!(serde_json::from_str::<Lod>("2").unwrap().fixed(), Some(2));
