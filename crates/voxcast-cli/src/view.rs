@@ -3,12 +3,14 @@
 
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use voxcast::scene::Backend;
 use voxcast::transfer::import::PresetFile;
 use voxcast_view::{BackendChoice, Viewer, ViewerConfig};
 
+use crate::bricked::BrickArgs;
 use crate::overrides::Overrides;
 
 /// Arguments of `voxcast view`.
@@ -34,14 +36,37 @@ pub struct Args {
     pub threads: usize,
     #[command(flatten)]
     pub overrides: Overrides,
+    #[command(flatten)]
+    pub bricks: BrickArgs,
 }
 
 /// Runs the command: serves until the process is stopped.
 pub fn run(args: Args) -> Result<()> {
+    // A store over the memory rule (as for `render`) is viewed from bricks of every level
+    // (coarse passes draw from the coarser ones); its voxels at hand are a coarse level's.
     let mut overrides = args.overrides.clone();
     overrides.preset_files_for_list = true;
-    let opened = crate::input::open(args.input.as_deref(), args.demo, &overrides)?;
-    let (scene, volume) = (opened.scene, opened.volume);
+    let bricked = match args.demo {
+        true => None,
+        false => {
+            crate::bricked::open_cache(args.input.as_deref(), &args.bricks, &overrides, true)?
+        }
+    };
+    let (scene, volume, bricks) = match bricked {
+        Some(b) => {
+            let (k, proxy) = crate::bricked::proxy_level(&b.store, &b.path, b.budget)?;
+            eprintln!(
+                "voxcast: the 3D view renders {} from bricks on the CPU; the histogram, slices and probe show level {k} ({:?})",
+                b.path.display(),
+                proxy.grid().dims
+            );
+            (b.scene, Arc::new(proxy), Some(b.cache))
+        }
+        None => {
+            let opened = crate::input::open(args.input.as_deref(), args.demo, &overrides)?;
+            (opened.scene, opened.volume, None)
+        }
+    };
     let ip = args.bind.unwrap_or(IpAddr::from([127, 0, 0, 1]));
     if ip.is_unspecified() {
         bail!("--bind {ip}: give the one address to listen on, not every address");
@@ -52,7 +77,9 @@ pub fn run(args: Args) -> Result<()> {
              and has the URL (its token) can see this volume"
         );
     }
+    let bricked = bricks.is_some();
     let mut config = ViewerConfig::new(scene.clone(), volume);
+    config.bricks = bricks;
     config.bind = SocketAddr::new(ip, args.port);
     config.threads = args.threads;
     config.preset_files = overrides
@@ -61,6 +88,7 @@ pub fn run(args: Args) -> Result<()> {
         .map(|f| PresetFile::read(f).with_context(|| format!("--preset-file {}", f.display())))
         .collect::<Result<_>>()?;
     config.backend = match scene.render.backend {
+        _ if bricked => BackendChoice::Cpu,
         Backend::Cpu => BackendChoice::Cpu,
         Backend::Gpu => BackendChoice::Gpu,
         Backend::Auto => BackendChoice::Auto,

@@ -796,6 +796,7 @@ fn jitter(seed: u64, x: u32, y: u32) -> f32 {
 
 mod bricked;
 mod kernel;
+mod lod;
 mod rays;
 mod tiles;
 
