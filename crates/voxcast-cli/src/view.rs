@@ -48,9 +48,7 @@ pub fn run(args: Args) -> Result<()> {
     overrides.preset_files_for_list = true;
     let bricked = match args.demo {
         true => None,
-        false => {
-            crate::bricked::open_cache(args.input.as_deref(), &args.bricks, &overrides, true)?
-        }
+        false => crate::bricked::open_cache(args.input.as_deref(), &args.bricks, &overrides, true)?,
     };
     let (scene, volume, bricks) = match bricked {
         Some(b) => {

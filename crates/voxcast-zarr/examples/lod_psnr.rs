@@ -150,7 +150,7 @@ fn svg(rows: &[Row], store: &str, size: u32) -> String {
     while p <= pmax {
         let _ = writeln!(
             s,
-            r#"<text x="{:.1}" y="{:.1}" text-anchor="end" fill="#1f5fbf">{p} dB</text>"#,
+            r##"<text x="{:.1}" y="{:.1}" text-anchor="end" fill="#1f5fbf">{p} dB</text>"##,
             left - 6.0,
             yp(p) + 4.0
         );
@@ -159,7 +159,7 @@ fn svg(rows: &[Row], store: &str, size: u32) -> String {
     for share in [0.0, 0.25, 0.5, 0.75, 1.0] {
         let _ = writeln!(
             s,
-            r#"<text x="{:.1}" y="{:.1}" fill="#c0501f">{:.0} %</text>"#,
+            r##"<text x="{:.1}" y="{:.1}" fill="#c0501f">{:.0} %</text>"##,
             left + pw + 6.0,
             yb(share) + 4.0,
             share * 100.0

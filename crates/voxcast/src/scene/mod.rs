@@ -142,7 +142,9 @@ impl TransferFunctionSpec {
                 )
             })?,
             // A 2D function needs no 1D one (unless a one-d primitive reads it: validate_scene).
-            (None, None) if self.two_d.is_some() && self.opacity.is_none() && self.color.is_none() => {
+            (None, None)
+                if self.two_d.is_some() && self.opacity.is_none() && self.color.is_none() =>
+            {
                 TransferFunction {
                     space: TfSpace::Normalized,
                     opacity: vec![(0.0, 0.0)],

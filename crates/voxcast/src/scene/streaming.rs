@@ -170,8 +170,9 @@ mod tests {
     #[test]
     fn scene_errors_name_the_key() {
         let scene = |render: &str| {
-            let text =
-                format!(r#"{{"volume": {{"source": "marschner-lobb"}}, "render": {render}}}"#);
+            let text = format!(
+                r#"{{"volume": {{"source": "marschner-lobb"}}, "transfer_function": {{"preset": "grayscale"}}, "render": {render}}}"#
+            );
             crate::scene::Scene::from_json(&text, std::path::Path::new("."))
         };
         let s = scene(r#"{"memory_budget": "512MiB", "lod": "auto"}"#).unwrap();
