@@ -33,8 +33,9 @@ def test_a_label_array_colours_its_balls_and_hidden_labels_vanish():
     red = (img[..., 0] > 0.5) & (img[..., 2] < 0.01)
     blue = (img[..., 2] > 0.5) & (img[..., 0] < 0.01)
     assert red.sum() > 20 and blue.sum() > 20
-    # Red sits left of blue (x grows to the right in this view).
-    assert np.nonzero(red)[1].mean() < np.nonzero(blue)[1].mean()
+    # The camera's direction points from the target to the eye: the eye is on -z looking along
+    # +z with y up, so +x runs to the left and red (x = 7) shows right of blue (x = 17).
+    assert np.nonzero(red)[1].mean() > np.nonzero(blue)[1].mean()
     s.labels = {"array": ids, "entries": {"1": {"color": [1, 0, 0]}, "2": {"visible": False}}}
     hidden = s.render(dtype="float32")
     assert (hidden[..., 2] < 0.01).all()

@@ -29,17 +29,24 @@ def test_a_table_of_the_1d_function_renders_its_image():
     assert table.two_d["primitives"] == [{"kind": "one-d"}]
     image = _scene(table).render(dtype="float32")
     assert plain[..., 3].max() > 0.1
-    assert np.abs(image - plain).max() <= 1.0 / 255.0
+    # Compared premultiplied: the straight colour of a pixel with alpha near 0 is noise.
+    def premultiplied(a):
+        a = np.asarray(a)
+        return np.concatenate([a[..., :3] * a[..., 3:4], a[..., 3:4]], axis=-1)
+
+    assert np.abs(premultiplied(image) - premultiplied(plain)).max() <= 1.0 / 255.0
 
 
 def test_a_boundary_triangle_shows_the_shell_only():
     tf = voxcast.TransferFunction(two_d={"primitives": [
-        {"kind": "triangle", "value": 0.5, "width": 0.6, "gradient": [0.2, 0.6], "color": [1, 1, 1], "opacity": 0.8}]})
+        {"kind": "triangle", "value": 0.5, "width": 0.6, "gradient": [0.2, 1.2], "color": [1, 1, 1], "opacity": 0.8}]})
     assert tf.to_dict()["two_d"]["primitives"][0]["kind"] == "triangle"
     a = _scene(tf).render(dtype="float32")[..., 3]
-    # A hollow shell: the rim (two walls of the shell along the ray) is more opaque than the
-    # centre (two walls too, but crossed head-on, so thinner) and outside is empty.
+    # A hollow shell (its gradient is about 1 per voxel, inside the triangle's range): the rim,
+    # crossed at a grazing angle, is more opaque than the centre, where the ray crosses the two
+    # walls head-on; outside is empty.
     assert a[16, 16] > 0.05
+    assert a.max() > a[16, 16]
     assert a[0, 0] == 0.0
 
 

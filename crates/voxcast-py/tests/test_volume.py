@@ -1,6 +1,7 @@
 """Volumes from numpy: zero copy, layouts, every dtype, bad input."""
 
 import gc
+import subprocess
 import sys
 
 import numpy as np
@@ -112,10 +113,21 @@ def test_zero_copy_of_a_256_cubed_array_costs_no_second_64_mib():
     assert vol._data_ptr == a.ctypes.data and vol.is_view
     assert grown < 16 * 2**20, f"RSS grew by {grown / 2**20:.1f} MiB wrapping and rendering a 64 MiB array"
     assert np.asarray(img)[..., 3].max() > 0
-    # The copy path, for contrast, does cost the array's size.
-    before = rss_bytes()
-    copied = voxcast.Volume(np.asfortranarray(a))
-    assert rss_bytes() - before > 48 * 2**20 and not copied.is_view
+    # The copy path, for contrast, does cost the array's size. Measured in a fresh process:
+    # this one's heap may hold pages freed by earlier tests, which a copy reuses without
+    # growing the resident set.
+    code = (
+        "import os, numpy as np, voxcast\n"
+        "def rss():\n"
+        "    return int(open('/proc/self/statm').read().split()[1]) * os.sysconf('SC_PAGE_SIZE')\n"
+        "a = np.asfortranarray(np.ones((256, 256, 256), dtype=np.float32))\n"
+        "before = rss()\n"
+        "copied = voxcast.Volume(a)\n"
+        "print(rss() - before, copied.is_view)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    grown, is_view = out.stdout.split()
+    assert int(grown) > 48 * 2**20 and is_view == "False", out.stdout
 
 
 def test_volume_keeps_its_array_alive_and_numpy_refuses_to_resize_it():
