@@ -22,9 +22,10 @@ use crate::sample::{
 };
 use crate::scene::{Mode, Scene};
 use crate::shade::{LightKind, Shader, MIN_GRADIENT};
-use crate::transfer::{Classification, Lut, PreIntegrated, Table2d, TransferFunction};
+use crate::transfer::{Lut, PreIntegrated, Table2d, TransferFunction};
 use crate::volume::Volume;
 use crate::with_voxels;
+use tables::{tables, two_d_tables};
 
 /// Evaluates `$body` with `$field` bound to the renderer's reconstruction filter over its
 /// voxel type: one monomorphized copy of the integrators per (filter, type).
@@ -688,44 +689,6 @@ impl Renderer {
     }
 }
 
-/// The classification tables for a scene: one-step LUT, display LUT, pre-integration,
-/// gradient opacity.
-fn tables(
-    scene: &Scene,
-    volume: &Volume,
-    tf: &TransferFunction,
-) -> (Lut, Lut, Option<PreIntegrated>, Option<GradientOpacity>) {
-    let r = &scene.render;
-    let range = volume.range();
-    // Opacity holds per unit_distance voxels; a step of `step` voxels takes α' = 1 − (1 − α)^ratio.
-    let ratio = (r.step / tf.unit_distance) as f32;
-    let lut = Lut::new(tf, range, ratio);
-    let display_lut = Lut::new(tf, range, 1.0);
-    let preintegrated = (r.mode == Mode::Composite
-        && r.classification == Classification::Preintegrated)
-        .then(|| PreIntegrated::new(tf, range, ratio));
-    let gradient_opacity = tf.gradient_opacity.as_ref().map(|points| {
-        let max = points.last().map_or(1.0, |p| p.0);
-        let h = volume.grid().voxel_length();
-        GradientOpacity::new(|m| tf.gradient_factor(m), max, (h / range.span()) as f32)
-    });
-    (lut, display_lut, preintegrated, gradient_opacity)
-}
-
-/// The 2D transfer function's table and its value-axis projection, when the scene has one
-/// (at the one-step ratio of [`tables`]).
-fn two_d_tables(scene: &Scene, volume: &Volume, tf: &TransferFunction) -> Option<(Table2d, Lut)> {
-    let spec = scene.transfer_function.two_d.as_ref()?;
-    let range = volume.range();
-    let ratio = (scene.render.step / tf.unit_distance) as f32;
-    let h = volume.grid().voxel_length();
-    let table = Table2d::new(spec, tf, range, h, ratio, || {
-        crate::histogram2d::largest_gradient(volume)
-    });
-    let projection = table.projection(range);
-    Some((table, projection))
-}
-
 /// Places the scene's camera around the volume (orbit form) or at its explicit eye.
 pub fn place_camera(scene: &Scene, volume: &Volume) -> Result<Camera> {
     let c = &scene.camera;
@@ -798,6 +761,7 @@ mod bricked;
 mod kernel;
 mod lod;
 mod rays;
+mod tables;
 mod tiles;
 
 pub use kernel::{cpu_features, Kernel};

@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use super::*;
 use crate::scene::RenderSpec;
+use crate::transfer::Classification;
 
 /// The demo at 64², with its shells and shading: the scene these tests edit.
 fn demo_small() -> (Scene, Arc<Volume>) {

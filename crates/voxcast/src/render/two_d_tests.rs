@@ -10,6 +10,7 @@ use crate::image::Image;
 use crate::material::phantom::PlanarInterface;
 use crate::scene::Acceleration;
 use crate::transfer::two_d::{Primitive, TwoDSpec};
+use crate::transfer::Classification;
 
 fn load(text: &str, px: u32) -> Scene {
     let mut s = Scene::from_json(text, std::path::Path::new("test.json")).unwrap();
