@@ -5,8 +5,10 @@ use common::read_png;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("voxcast-h2d-{}", std::process::id()));
+/// A file in a folder of the test's own (`test`): one test checks that its folder holds no
+/// temporary file afterwards, which another test writing beside it would break.
+fn tmp(test: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("voxcast-h2d-{}-{test}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
 }
@@ -15,7 +17,7 @@ fn tmp(name: &str) -> PathBuf {
 fn info_writes_the_joint_histogram_on_a_log_scale() {
     let scene =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bench/scenes/ml41-trilinear.json");
-    let out = tmp("h2d.png");
+    let out = tmp("log", "h2d.png");
     let o = Command::new(env!("CARGO_BIN_EXE_voxcast"))
         .args([
             "info",
@@ -61,9 +63,9 @@ fn a_two_d_scene_is_drawn_over_the_histogram_and_rendered() {
         serde_json::from_str(&std::fs::read_to_string(&base).unwrap()).unwrap();
     scene["transfer_function"]["two_d"] = serde_json::json!({"primitives": [
         {"kind": "box", "value": [0.6, 0.8], "color": [1, 0, 0], "opacity": 0.5}]});
-    let path = tmp("two_d.json");
+    let path = tmp("two-d", "two_d.json");
     std::fs::write(&path, scene.to_string()).unwrap();
-    let out = tmp("h2d-two_d.png");
+    let out = tmp("two-d", "h2d-two_d.png");
     let run = |args: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_voxcast"))
             .args(args)
@@ -83,8 +85,8 @@ fn a_two_d_scene_is_drawn_over_the_histogram_and_rendered() {
     let px = |x: usize, y: usize| &pixels[3 * (y * 256 + x)..3 * (y * 256 + x) + 3];
     assert!((0..256).all(|y| px(179, y)[0] > px(179, y)[1]));
     assert!((0..256).all(|y| px(25, y)[0] == px(25, y)[1] && px(25, y)[1] == px(25, y)[2]));
-    let two_d = tmp("two_d.png");
-    let plain = tmp("plain.png");
+    let two_d = tmp("two-d", "two_d.png");
+    let plain = tmp("two-d", "plain.png");
     let o = run(&[
         "render",
         path.to_str().unwrap(),
