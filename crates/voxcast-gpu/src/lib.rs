@@ -13,6 +13,7 @@ mod context;
 mod error;
 mod labels;
 mod params;
+mod pipeline;
 mod renderer;
 mod shader;
 mod two_d;
