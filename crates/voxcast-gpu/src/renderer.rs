@@ -212,6 +212,19 @@ impl GpuRenderer {
         spec: voxcast::scene::TransferFunctionSpec,
     ) -> Result<()> {
         self.cpu.set_transfer_function(spec)?;
+        self.upload_classification("uploading the transfer function")
+    }
+
+    /// Restyles the labels (the engine rebuilds their table and the occupancy; the ids on
+    /// the device stay).
+    pub fn set_labels(&mut self, spec: voxcast::label::LabelsSpec) -> Result<()> {
+        self.cpu.set_labels(spec)?;
+        self.upload_classification("uploading the labels")
+    }
+
+    /// Uploads what the engine's classification made (tables, occupancy, the label table)
+    /// and switches the pipeline when the shader's configuration changed.
+    fn upload_classification(&mut self, what: &str) -> Result<()> {
         let entries = table_entries(&self.cpu);
         let bytes: &[u8] = bytemuck::cast_slice(&entries);
         if bytes.len() as u64 != self.tables.size() {
@@ -243,7 +256,7 @@ impl GpuRenderer {
             self.pipeline = create_pipeline(&self.ctx.device, &self.layout, &config);
             self.config = config;
         }
-        self.ctx.check(None, "uploading the transfer function")
+        self.ctx.check(None, what)
     }
 
     /// Renders one frame.

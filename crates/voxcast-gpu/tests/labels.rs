@@ -147,3 +147,61 @@ fn labels_render_across_bricks() {
     eprintln!("bricked labels: PSNR {p:.1} dB, {:.2}% off", off * 100.0);
     assert!(p >= 40.0 && off < 0.01, "PSNR {p:.1}, {off}");
 }
+
+#[test]
+fn cut_faces_on_labels_match_the_cpu() {
+    let Some(ctx) = context(GpuOptions::default()) else {
+        return;
+    };
+    let volume = volume();
+    for mode in ["labels", "colorize", "outline"] {
+        let mut s = scene(mode, "smooth");
+        // Through the middle of the balls (z = 20 voxels of 1.2), facing the default eye.
+        let mut cut = s.clone();
+        cut.render.clip = Some(voxcast::clip::ClipSpec {
+            planes: vec![[0.0, 0.0, -1.0, 24.0], [1.0, 0.0, 0.0, -18.0]],
+            cut_faces: true,
+            ..Default::default()
+        });
+        s.render.clip = Some(voxcast::clip::ClipSpec {
+            cut_faces: false,
+            ..cut.render.clip.clone().unwrap()
+        });
+        let render_cpu = |s: &Scene| Renderer::new(s, volume.clone(), 0).unwrap().render(None).image;
+        let (plain, faced) = (render_cpu(&s), render_cpu(&cut));
+        assert!(plain.pixels != faced.pixels, "{mode}: the cut faces shade differently");
+        let mut gpu = GpuRenderer::new(ctx.clone(), &cut, volume.clone()).expect("gpu");
+        let gpu = gpu.render().expect("frame").image;
+        let (p, off) = compare(&gpu, &faced);
+        eprintln!("{mode} with cut faces: PSNR {p:.1} dB, {:.2}% off", off * 100.0);
+        assert!(p >= 40.0 && off < 0.01, "{mode}: PSNR {p:.1}, {off}");
+    }
+}
+
+#[test]
+fn restyled_labels_match_a_fresh_renderer() {
+    let Some(ctx) = context(GpuOptions::default()) else {
+        return;
+    };
+    let volume = volume();
+    let mut gpu = GpuRenderer::new(ctx, &scene("colorize", "smooth"), volume.clone()).expect("gpu");
+    let mut cpu = Renderer::new(&scene("colorize", "smooth"), volume.clone(), 0).unwrap();
+    for (mode, interpolation) in [("labels", "nearest"), ("outline", "smooth")] {
+        let mut target = scene(mode, interpolation);
+        let labels = target.labels.as_mut().unwrap();
+        labels.entries.get_mut("1").unwrap().color = Some([0.1, 0.3, 1.0]);
+        labels.entries.get_mut("2").unwrap().visible = Some(true);
+        gpu.set_labels(labels.clone()).expect("restyle on the GPU");
+        cpu.set_labels(labels.clone()).expect("restyle on the CPU");
+        let fresh = Renderer::new(&target, volume.clone(), 0).unwrap().render(None).image;
+        let restyled = cpu.render(None).image;
+        assert!(restyled.pixels == fresh.pixels, "{mode}: CPU restyle is a fresh render");
+        let (p, off) = compare(&gpu.render().expect("frame").image, &fresh);
+        eprintln!("restyled to {mode} {interpolation}: PSNR {p:.1} dB, {:.2}% off", off * 100.0);
+        assert!(p >= 40.0 && off < 0.01, "{mode}: PSNR {p:.1}, {off}");
+    }
+    // The file cannot change, and labels cannot appear on a renderer made without them.
+    let mut other = scene("labels", "smooth").labels.unwrap();
+    other.source = Some("elsewhere.nrrd".into());
+    assert!(cpu.set_labels(other).is_err());
+}

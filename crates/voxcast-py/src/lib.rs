@@ -5,6 +5,7 @@
 //! released, and writes PNGs with the same encoder settings as the CLI. The Python-facing API
 //! (`Volume`, `TransferFunction`, `Camera`, `Scene`, …) lives in `python/voxcast/`.
 
+mod classify;
 mod renderer;
 
 use std::io::Write;
@@ -481,6 +482,8 @@ fn write_png(path: PathBuf, array: PyReadonlyArray3<'_, u8>) -> PyResult<()> {
 fn _voxcast(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeVolume>()?;
     m.add_class::<renderer::NativeRenderer>()?;
+    m.add_function(wrap_pyfunction!(classify::classify_materials, m)?)?;
+    m.add_function(wrap_pyfunction!(classify::plot_materials, m)?)?;
     m.add_function(wrap_pyfunction!(normalize_scene, m)?)?;
     m.add_function(wrap_pyfunction!(check_camera, m)?)?;
     m.add_function(wrap_pyfunction!(load_scene, m)?)?;

@@ -93,6 +93,7 @@
     $("view").width = state.image.width;
     $("view").height = state.image.height;
     buildControls();
+    buildLabels();
     applyTf(false);
     requestSlices();
     requestRender(false);
@@ -580,6 +581,7 @@
 
   /*VIEWER_TF_JS*/
   /*VIEWER_SLICES_JS*/
+  /*VIEWER_LABELS_JS*/
 
   // For the browser tests and the benchmark: the state, and where things are on screen.
   api.state = () => clone(state);

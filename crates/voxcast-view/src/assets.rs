@@ -1,20 +1,23 @@
 //! The page: `assets/index.html` with `assets/viewer.css` and the script inlined, all
 //! compiled into the binary (no files are read at run time, no Node.js is needed). The
-//! script is one closure kept in three files by concept: `viewer.js` (connection, state,
-//! frames, camera, controls), `viewer-tf.js` (the transfer-function editor) and
-//! `viewer-slices.js` (slices and probe), the last two inlined where `viewer.js` names them.
+//! script is one closure kept in four files by concept: `viewer.js` (connection, state,
+//! frames, camera, controls), `viewer-tf.js` (the transfer-function editor),
+//! `viewer-slices.js` (slices and probe) and `viewer-labels.js` (the label panel), the last
+//! three inlined where `viewer.js` names them.
 
 const HTML: &str = include_str!("../assets/index.html");
 const CSS: &str = include_str!("../assets/viewer.css");
 const JS: &str = include_str!("../assets/viewer.js");
 const TF_JS: &str = include_str!("../assets/viewer-tf.js");
 const SLICES_JS: &str = include_str!("../assets/viewer-slices.js");
+const LABELS_JS: &str = include_str!("../assets/viewer-labels.js");
 
 /// The page as served: one HTML document holding its style and script.
 pub fn page() -> String {
     HTML.replace("/*VIEWER_CSS*/", CSS).replace(
         "/*VIEWER_JS*/",
         &JS.replace("/*VIEWER_TF_JS*/", TF_JS)
-            .replace("/*VIEWER_SLICES_JS*/", SLICES_JS),
+            .replace("/*VIEWER_SLICES_JS*/", SLICES_JS)
+            .replace("/*VIEWER_LABELS_JS*/", LABELS_JS),
     )
 }

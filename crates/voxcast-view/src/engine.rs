@@ -125,6 +125,14 @@ impl Engine {
                 Engine::Gpu(r) => r.set_transfer_function(scene.transfer_function.clone())?,
             }
         }
+        if scene.labels != current.labels {
+            if let Some(spec) = scene.labels.clone() {
+                match self {
+                    Engine::Cpu(r) => r.set_labels(spec)?,
+                    Engine::Gpu(r) => r.set_labels(spec)?,
+                }
+            }
+        }
         let size = |s: &Scene| (s.image.width, s.image.height);
         if scene.camera != current.camera || size(&scene) != size(&current) {
             let (w, h) = (scene.image.width, scene.image.height);

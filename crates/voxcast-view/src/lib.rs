@@ -8,6 +8,7 @@ pub mod engine;
 pub mod guard;
 pub mod histogram;
 mod imported;
+pub mod labels;
 pub mod progressive;
 pub mod protocol;
 pub mod server;

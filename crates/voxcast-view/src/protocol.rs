@@ -55,6 +55,9 @@ pub struct ViewState {
     pub image: ImageSpec,
     /// Integration settings (`backend` is ignored: the server's is used).
     pub render: RenderSpec,
+    /// The labels' styles, when the viewer draws a label map (the file stays the server's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub labels: Option<voxcast::label::LabelsSpec>,
 }
 
 /// A message from the page.
@@ -155,6 +158,16 @@ fn check_view(view: &ViewState, limits: &Limits) -> Result<(), String> {
              give preset files to `voxcast view --preset-file`"
                 .into(),
         );
+    }
+    if view
+        .labels
+        .as_ref()
+        .is_some_and(|l| l.entries.len() > crate::labels::MAX_ENTRIES)
+    {
+        return Err(format!(
+            "labels.entries: more than {} entries",
+            crate::labels::MAX_ENTRIES
+        ));
     }
     let counts = [
         tf.opacity.as_ref().map_or(0, Vec::len),

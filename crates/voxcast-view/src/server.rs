@@ -107,6 +107,7 @@ impl Shared {
         scene.image = view.image.clone();
         scene.render = view.render.clone();
         scene.render.backend = self.scene.render.backend;
+        scene.labels = crate::labels::for_view(self.scene.labels.as_ref(), view.labels.as_ref())?;
         scene.validate().map_err(|e| e.to_string())?;
         scene
             .resolve_transfer_function()
@@ -273,7 +274,9 @@ fn hello(scene: &Scene, volume: &Volume, limits: &Limits) -> serde_json::Value {
             "camera": scene.camera,
             "image": scene.image,
             "render": scene.render,
+            "labels": scene.labels,
         },
+        "labels": crate::labels::hello(scene, volume),
         "volume": {
             "source": scene.volume.source,
             "dims": g.dims, "spacing": g.spacing, "origin": g.origin, "direction": g.direction,

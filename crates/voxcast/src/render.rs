@@ -762,6 +762,7 @@ mod kernel;
 mod lod;
 mod rays;
 mod tables;
+mod restyle_labels;
 mod tiles;
 
 pub use kernel::{cpu_features, Kernel};

@@ -106,14 +106,15 @@ fn indicator_gradient(p: vec3f, id: u32) -> vec3f {
     return g * P.inv_spacing.xyz;
 }
 
-fn shade_label(c: vec4f, p: vec3f, id: u32) -> vec4f {
+// Shaded with the label's indicator normal, or within a cut face's reach with the face's.
+fn shade_label(c: vec4f, t: f32, p: vec3f, id: u32) -> vec4f {
     if SHADING {
-        return shade_min(c, indicator_gradient(p, id), 1e-6);
+        return shade_min(c, shading_gradient(t, indicator_gradient(p, id)), 1e-6);
     }
     return c;
 }
 
-fn shade_intensity(c_in: vec4f, p: vec3f) -> vec4f {
+fn shade_intensity(c_in: vec4f, t: f32, p: vec3f) -> vec4f {
     var c = c_in;
     if SHADING || GRADIENT_OPACITY_ON {
         let g = gradient(p);
@@ -121,21 +122,21 @@ fn shade_intensity(c_in: vec4f, p: vec3f) -> vec4f {
             c *= gradient_opacity(length(g));
         }
         if SHADING {
-            c = shade(c, g);
+            c = shade(c, shading_gradient(t, g));
         }
     }
     return c;
 }
 
-// One step's opacity-weighted, shaded colour at p under the labels.
-fn label_colour(p: vec3f) -> vec4f {
+// One step's opacity-weighted, shaded colour at (t, p) under the labels.
+fn label_colour(t: f32, p: vec3f) -> vec4f {
     if LABELS == 1u {
         let s = classify_label(p);
         let c = label_step_colour(s.id);
         if c.w <= 0.0 {
             return vec4f(0.0);
         }
-        return shade_label(c, p, s.id);
+        return shade_label(c, t, p, s.id);
     }
     if LABELS == 2u {
         let v = value(p);
@@ -156,23 +157,23 @@ fn label_colour(p: vec3f) -> vec4f {
         if style.x < 0.0 {
             rgb = base.xyz / base.w;
         }
-        return shade_intensity(vec4f(rgb * a, a), p);
+        return shade_intensity(vec4f(rgb * a, a), t, p);
     }
     let s = classify_label(p);
     let c = label_step_colour(s.id);
     if s.boundary && c.w > 0.0 {
-        return shade_label(c, p, s.id);
+        return shade_label(c, t, p, s.id);
     }
     let base = lookup(value(p));
     if base.w <= 0.0 {
         return vec4f(0.0);
     }
-    return shade_intensity(base, p);
+    return shade_intensity(base, t, p);
 }
 
 // `segment` under the labels: the sample's colour, the shortened last segment corrected.
-fn label_segment(len: f32, p: vec3f) -> vec4f {
-    var c = label_colour(p);
+fn label_segment(t: f32, len: f32, p: vec3f) -> vec4f {
+    var c = label_colour(t, p);
     if len != lattice.step && c.w > 0.0 {
         let a = 1.0 - pow(1.0 - min(c.w, 1.0), len / lattice.step);
         c *= a / c.w;

@@ -139,6 +139,15 @@ fn lattice_segments(l: Lattice, t0: f32, t1: f32) -> vec2u {
 // ---------------------------------------------------------------- per-pixel state
 
 var<private> ray: Ray;
+
+// The gradient that shades a sample at t: within the reach of the cut face the ray entered
+// through, that face's normal (clip.rs, shading_gradient); else the field's own.
+fn shading_gradient(t: f32, g: vec3f) -> vec3f {
+    if t < ray.cut.w {
+        return -ray.cut.xyz * 1e18;
+    }
+    return g;
+}
 var<private> lattice: Lattice;
 var<private> pixel_index: u32;
 var<private> random_seed: u32;
@@ -179,7 +188,7 @@ fn uniform_draw(draw: u32) -> f32 {
 // The classified, shaded, step-corrected colour of the segment sampled at (t, len), p.
 fn segment(t: f32, len: f32, p: vec3f) -> vec4f {
     if LABELS != 0u {
-        return label_segment(len, p);
+        return label_segment(t, len, p);
     }
     if TWO_D_ON {
         return segment_two_d(t, len, p);
@@ -213,12 +222,7 @@ fn segment(t: f32, len: f32, p: vec3f) -> vec4f {
             c *= gradient_opacity(length(g));
         }
         if SHADING {
-            // Within a cut face's reach, its normal (clip.rs, shading_gradient).
-            var gs = g;
-            if t < ray.cut.w {
-                gs = -ray.cut.xyz * 1e18;
-            }
-            c = shade(c, gs);
+            c = shade(c, shading_gradient(t, g));
         }
     }
     return c;

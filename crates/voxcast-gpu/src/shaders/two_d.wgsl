@@ -30,12 +30,7 @@ fn segment_two_d(t: f32, len: f32, p: vec3f) -> vec4f {
         c *= a / c.w;
     }
     if SHADING && c.w > 0.0 {
-        // Within a cut face's reach, its normal (clip.rs, shading_gradient).
-        var gs = g;
-        if t < ray.cut.w {
-            gs = -ray.cut.xyz * 1e18;
-        }
-        c = shade(c, gs);
+        c = shade(c, shading_gradient(t, g));
     }
     return c;
 }

@@ -20,6 +20,7 @@ from ._camera import Camera
 from ._image import Image
 from ._scene import Scene
 from ._animation import save_animation
+from ._classify import Materials, classify
 
 __all__ = [
     "Volume",
@@ -30,6 +31,8 @@ __all__ = [
     "Scene",
     "Image",
     "save_animation",
+    "classify",
+    "Materials",
     "DTYPES",
     "__version__",
 ]

@@ -50,7 +50,9 @@ class TransferFunction:
     named preset is the base and the other keys replace its parts. ``two_d`` is a 2D transfer
     function over (value, gradient magnitude), the scene's ``transfer_function.two_d`` dict
     (``primitives``: box, triangle, gaussian, one-d; see docs/transfer.md); it classifies
-    composite rendering instead of the points, which it then does not need. Checked on
+    composite rendering instead of the points, which it then does not need. ``materials``
+    gives colour and opacity per material (the scene's ``transfer_function.materials``;
+    :meth:`voxcast.Materials.transfer_function` makes one from a fit). Checked on
     construction (``ValueError`` naming the key).
     """
 
@@ -66,6 +68,7 @@ class TransferFunction:
         gradient_opacity: Optional[OpacityPoints] = None,
         preset: Optional[str] = None,
         two_d: Optional[Dict[str, Any]] = None,
+        materials: Optional[Dict[str, Any]] = None,
     ) -> None:
         spec: Dict[str, Any] = {}
         if preset is not None:
@@ -84,6 +87,10 @@ class TransferFunction:
             if not isinstance(two_d, dict):
                 raise ValueError(f"transfer_function.two_d: expected a dict, got {type(two_d).__name__}")
             spec["two_d"] = json.loads(json.dumps(two_d))
+        if materials is not None:
+            if not isinstance(materials, dict):
+                raise ValueError(f"transfer_function.materials: expected a dict, got {type(materials).__name__}")
+            spec["materials"] = json.loads(json.dumps(materials))
         self._set(spec)
 
     def _set(self, spec: Dict[str, Any]) -> None:

@@ -63,7 +63,12 @@ impl Integrator<'_> {
                 } else {
                     input.ray.at(t)
                 };
-                let mut c = self.label_sample(labels, ids, field, shader.as_ref(), p);
+                let shading = Shading {
+                    shader: shader.as_ref(),
+                    cut_face: input.cut_face,
+                    t,
+                };
+                let mut c = self.label_sample(labels, ids, field, &shading, p);
                 if len != step && c.w > 0.0 {
                     // The shortened last segment: α = 1 − (1 − α_step)^(len/step).
                     let a = 1.0 - (1.0 - c.w.min(1.0)).powf(len / step);
@@ -88,7 +93,7 @@ impl Integrator<'_> {
         labels: &LabelRays,
         ids: &[T],
         field: &F,
-        shader: Option<&RayShader>,
+        shading: &Shading,
         p: Vec3A,
     ) -> Vec4 {
         let table = labels.table;
@@ -100,7 +105,7 @@ impl Integrator<'_> {
                 if c.w <= 0.0 {
                     return Vec4::ZERO;
                 }
-                self.shade_label(labels, ids, shader, p, s.id, c)
+                self.shade_label(labels, ids, shading, p, s.id, c)
             }
             LabelMode::Colorize => {
                 let v = field.value(p);
@@ -126,39 +131,40 @@ impl Integrator<'_> {
                 } else {
                     Vec3A::from(style.truncate())
                 };
-                self.shade_intensity(field, shader, p, (rgb * a).extend(a))
+                self.shade_intensity(field, shading, p, (rgb * a).extend(a))
             }
             LabelMode::Outline => {
                 let s = classify(ids, dims, p, table.interpolation);
                 let c = labels.step_colours.get(s.id).copied().unwrap_or(Vec4::ZERO);
                 if s.boundary && c.w > 0.0 {
-                    return self.shade_label(labels, ids, shader, p, s.id, c);
+                    return self.shade_label(labels, ids, shading, p, s.id, c);
                 }
                 let base = self.lut.lookup(field.value(p));
                 if base.w <= 0.0 {
                     return Vec4::ZERO;
                 }
-                self.shade_intensity(field, shader, p, base)
+                self.shade_intensity(field, shading, p, base)
             }
         }
     }
 
-    /// `c` shaded with the normal of label `id`'s indicator at `p`.
+    /// `c` shaded with the normal of label `id`'s indicator at `p` (within a cut face's
+    /// reach, the face's).
     #[inline]
     fn shade_label<T: LabelId>(
         &self,
         labels: &LabelRays,
         ids: &[T],
-        shader: Option<&RayShader>,
+        shading: &Shading,
         p: Vec3A,
         id: usize,
         c: Vec4,
     ) -> Vec4 {
-        match shader {
+        match shading.shader {
             None => c,
             Some(shader) => {
                 let g = indicator_gradient(ids, labels.map.dims(), p, id) * labels.inv_spacing;
-                shader.shade(c, g, MIN_INDICATOR_GRADIENT)
+                shader.shade(c, shading.gradient(g), MIN_INDICATOR_GRADIENT)
             }
         }
     }
@@ -168,7 +174,7 @@ impl Integrator<'_> {
     fn shade_intensity<F: Field>(
         &self,
         field: &F,
-        shader: Option<&RayShader>,
+        shading: &Shading,
         p: Vec3A,
         mut c: Vec4,
     ) -> Vec4 {
@@ -179,9 +185,25 @@ impl Integrator<'_> {
         if let Some(go) = self.gradient_opacity {
             c *= go.factor(g.length());
         }
-        if let Some(shader) = shader {
-            c = shader.shade(c, g, self.min_gradient);
+        if let Some(shader) = shading.shader {
+            c = shader.shade(c, shading.gradient(g), self.min_gradient);
         }
         c
+    }
+}
+
+/// How one sample is shaded: the ray's shader, and the cut face it entered through with the
+/// sample's distance along it (samples within the face's reach take its normal).
+struct Shading<'a> {
+    shader: Option<&'a RayShader>,
+    cut_face: Option<(Vec3A, f32)>,
+    t: f32,
+}
+
+impl Shading<'_> {
+    /// The gradient that shades this sample in place of `g` (see [`crate::clip::shading_gradient`]).
+    #[inline(always)]
+    fn gradient(&self, g: Vec3A) -> Vec3A {
+        crate::clip::shading_gradient(self.cut_face, self.t, g)
     }
 }

@@ -126,6 +126,19 @@ impl LabelMap {
         self.dims.iter().product::<usize>() * self.bytes_per_id()
     }
 
+    /// The ids present, each with its number of grid points, by increasing id.
+    pub fn counts(&self) -> Vec<(u16, u64)> {
+        let mut counts = vec![0u64; self.max_id as usize + 1];
+        match &self.ids {
+            LabelIds::U8(v) => v.as_slice().iter().for_each(|&i| counts[i as usize] += 1),
+            LabelIds::U16(v) => v.as_slice().iter().for_each(|&i| counts[i as usize] += 1),
+        }
+        (0..=self.max_id)
+            .zip(counts)
+            .filter(|&(_, n)| n > 0)
+            .collect()
+    }
+
     /// The id at grid point (i, j, k).
     pub fn get(&self, i: usize, j: usize, k: usize) -> u16 {
         let at = i + self.dims[0] * (j + self.dims[1] * k);

@@ -540,3 +540,27 @@ fn smooth_boundaries_sit_at_half_weight() {
     );
     assert_eq!((s.id, n.id), (2, 1));
 }
+
+#[test]
+fn cut_faces_shade_label_samples_with_the_plane_normal() {
+    // A red ball cut in half by a plane facing the eye (keep z ≥ 24; the eye is on −z),
+    // drawn opaque at its first sample, headlight with ambient 0.2 and diffuse 0.7. Inside
+    // the ball the label's indicator is flat: without cut faces the cut is unshaded (red 1);
+    // with them it takes the face's normal, which faces the light: red 0.2 + 0.7 = 0.9.
+    let volume = spheres(48, &[([24.0, 24.0, 24.0], 10.0, 1)]);
+    let labels = r#"{"mode": "labels", "entries": {"1": {"color": [1, 0, 0]}}}"#;
+    let shaded = r#", "shading": {"enabled": true, "ambient": 0.2, "diffuse": 0.7,
+                                  "specular": 0.0}"#;
+    let centre = |cut_faces: bool| {
+        let clip = format!(
+            r#"{shaded}, "clip": {{"planes": [[0, 0, 1, -24]], "cut_faces": {cut_faces}}}"#
+        );
+        let img = render(&scene(labels, &clip, 16), &volume);
+        img.pixels[(8 * 16 + 8) as usize]
+    };
+    let (plain, face) = (centre(false), centre(true));
+    assert!((plain.w - 1.0).abs() < 1e-6 && (face.w - 1.0).abs() < 1e-6);
+    assert!((plain.x - 1.0).abs() < 1e-4, "unshaded inside the label: {plain}");
+    assert!((face.x - 0.9).abs() < 1e-4, "lit by the cut face: {face}");
+    assert!(face.y.abs() < 1e-6 && face.z.abs() < 1e-6);
+}

@@ -1,0 +1,181 @@
+//! The label-map flags (`--labels`, `--label-mode`, `--label-interpolation`) end to end: they
+//! draw the labels as the scene key does, the volume alone can be the label map, and bad
+//! values and files fail naming the flag, the key or the file.
+
+mod common;
+use common::read_png;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use voxcast::{Grid, Volume};
+
+const N: usize = 24;
+
+fn voxcast(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_voxcast"))
+        .args(args)
+        .output()
+        .expect("voxcast runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("voxcast-labels-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Two balls: label 1 at x = 7, label 2 at x = 17; the image is 100 inside either.
+fn write_balls(dir: &Path) -> (PathBuf, PathBuf) {
+    let mut ids = vec![0u8; N * N * N];
+    for z in 0..N {
+        for y in 0..N {
+            for x in 0..N {
+                let d = |cx: i32| (x as i32 - cx).pow(2) + (y as i32 - 12).pow(2) + (z as i32 - 12).pow(2);
+                let at = x + N * (y + N * z);
+                if d(7) <= 25 {
+                    ids[at] = 1;
+                } else if d(17) <= 25 {
+                    ids[at] = 2;
+                }
+            }
+        }
+    }
+    let image: Vec<u8> = ids.iter().map(|&i| if i > 0 { 100 } else { 0 }).collect();
+    let grid = Grid::new([N; 3], [1.0; 3], [0.0; 3]).unwrap();
+    let (img, seg) = (dir.join("image.nrrd"), dir.join("seg.nrrd"));
+    let opts = voxcast_io::WriteOptions::default();
+    voxcast_io::write(&img, &Volume::from_vec(grid, image).unwrap(), &opts).unwrap();
+    voxcast_io::write(&seg, &Volume::from_vec(grid, ids).unwrap(), &opts).unwrap();
+    (img, seg)
+}
+
+fn ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "voxcast failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn stderr(out: &Output) -> String {
+    assert!(!out.status.success(), "expected a failure");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The orthographic view along z (the scene key's camera), 48² pixels.
+const VIEW: &[&str] = &["--size", "48x48", "--projection", "orthographic", "--threads", "1"];
+
+fn render(args: &[&str], out: &Path) -> Vec<u8> {
+    let mut a = vec!["render"];
+    a.extend_from_slice(args);
+    a.extend_from_slice(VIEW);
+    a.extend_from_slice(&["-o", out.to_str().unwrap()]);
+    ok(&voxcast(&a));
+    read_png(out).3
+}
+
+#[test]
+fn the_flags_draw_the_labels_as_the_scene_key_does() {
+    let dir = scratch("flags");
+    let (img, seg) = write_balls(&dir);
+    let by_flags = render(
+        &[img.to_str().unwrap(), "--labels", seg.to_str().unwrap(), "--label-mode", "labels"],
+        &dir.join("flags.png"),
+    );
+    // Both palette colours appear: the two balls, each its own colour.
+    let colours: std::collections::BTreeSet<[u8; 3]> = by_flags
+        .chunks_exact(4)
+        .filter(|p| p[3] > 250)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    assert!(colours.len() >= 2, "two labels, two colours: {colours:?}");
+
+    let scene = dir.join("scene.json");
+    let json = serde_json::json!({
+        "volume": {"source": "image.nrrd"},
+        "transfer_function": {"preset": "grayscale"},
+        "labels": {"source": "seg.nrrd", "mode": "labels"},
+    });
+    std::fs::write(&scene, json.to_string()).unwrap();
+    let by_key = render(&[scene.to_str().unwrap()], &dir.join("key.png"));
+    // The automatic scene of a file and the scene file differ only in the transfer function,
+    // which `labels` mode does not draw.
+    assert_eq!(by_flags, by_key, "flags and scene key give the same image");
+
+    let nearest = render(
+        &[
+            img.to_str().unwrap(),
+            "--labels",
+            seg.to_str().unwrap(),
+            "--label-mode",
+            "labels",
+            "--label-interpolation",
+            "nearest",
+        ],
+        &dir.join("nearest.png"),
+    );
+    assert_ne!(by_flags, nearest, "nearest boundaries are staircases, smooth ones round");
+}
+
+#[test]
+fn a_label_file_alone_is_drawn_as_its_labels() {
+    let dir = scratch("alone");
+    let (img, seg) = write_balls(&dir);
+    let alone = render(&[seg.to_str().unwrap(), "--label-mode", "labels"], &dir.join("alone.png"));
+    let over = render(
+        &[img.to_str().unwrap(), "--labels", seg.to_str().unwrap(), "--label-mode", "labels"],
+        &dir.join("over.png"),
+    );
+    assert_eq!(alone, over, "the labels alone do not depend on an image under them");
+    // Colorize draws the image's opacity: a different picture.
+    let colorize = render(
+        &[img.to_str().unwrap(), "--labels", seg.to_str().unwrap(), "--label-mode", "colorize"],
+        &dir.join("colorize.png"),
+    );
+    assert_ne!(alone, colorize);
+}
+
+#[test]
+fn bad_label_flags_and_files_are_named() {
+    let dir = scratch("errors");
+    let (img, seg) = write_balls(&dir);
+    let out = dir.join("x.png");
+    let o = out.to_str().unwrap();
+    let (img, seg) = (img.to_str().unwrap(), seg.to_str().unwrap());
+
+    let e = stderr(&voxcast(&["render", img, "--labels", seg, "--label-mode", "paint", "-o", o]));
+    assert!(e.contains("--label-mode paint"), "{e}");
+    let e = stderr(&voxcast(&[
+        "render", img, "--labels", seg, "--label-interpolation", "cubic", "-o", o,
+    ]));
+    assert!(e.contains("--label-interpolation cubic"), "{e}");
+    let missing = dir.join("missing.nrrd");
+    let e = stderr(&voxcast(&["render", img, "--labels", missing.to_str().unwrap(), "-o", o]));
+    assert!(e.contains("missing.nrrd"), "{e}");
+
+    // A label map on another grid.
+    let small = dir.join("small.nrrd");
+    let grid = Grid::new([N, N, N - 1], [1.0; 3], [0.0; 3]).unwrap();
+    voxcast_io::write(
+        &small,
+        &Volume::from_vec(grid, vec![1u8; N * N * (N - 1)]).unwrap(),
+        &Default::default(),
+    )
+    .unwrap();
+    let e = stderr(&voxcast(&["render", img, "--labels", small.to_str().unwrap(), "-o", o]));
+    assert!(e.contains("labels.source"), "{e}");
+
+    // Ids that are not whole numbers.
+    let frac = dir.join("fractions.nrrd");
+    let grid = Grid::new([N; 3], [1.0; 3], [0.0; 3]).unwrap();
+    voxcast_io::write(
+        &frac,
+        &Volume::from_vec(grid, vec![0.5f32; N * N * N]).unwrap(),
+        &Default::default(),
+    )
+    .unwrap();
+    let e = stderr(&voxcast(&["render", img, "--labels", frac.to_str().unwrap(), "-o", o]));
+    assert!(e.contains("labels.source"), "{e}");
+    assert!(!out.exists(), "no image written on a failure");
+}
