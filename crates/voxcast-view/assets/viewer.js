@@ -56,6 +56,7 @@
     const bytes = new Uint8Array(buf, 4 + n);
     if (header.type === "frame") onFrame(header, bytes);
     else if (header.type === "slice") onSlice(header, bytes);
+    else if (header.type === "histogram2d") onJointHistogram(header, bytes);
   }
 
   // ---------- state ----------
@@ -94,6 +95,8 @@
     $("view").height = state.image.height;
     buildControls();
     buildLabels();
+    buildClip();
+    setupTf2d();
     applyTf(false);
     requestSlices();
     requestRender(false);
@@ -225,6 +228,7 @@
     g.imageSmoothingQuality = "high";
     g.drawImage(img, 0, 0, c.width, c.height);
     g.restore();
+    onClipFrame(h);
     if (!h.final) api.lastCoarse = { id: h.id, header: h, jpeg: bytes.slice(), view: viewsSent.get(h.id) };
     if (h.final) {
       api.lastFinal = { id: h.id, header: h, png: bytes.slice(), view: viewsSent.get(h.id) };
@@ -582,6 +586,8 @@
   /*VIEWER_TF_JS*/
   /*VIEWER_SLICES_JS*/
   /*VIEWER_LABELS_JS*/
+  /*VIEWER_CLIP_JS*/
+  /*VIEWER_TF2D_JS*/
 
   // For the browser tests and the benchmark: the state, and where things are on screen.
   api.state = () => clone(state);

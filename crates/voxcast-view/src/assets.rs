@@ -1,9 +1,10 @@
 //! The page: `assets/index.html` with `assets/viewer.css` and the script inlined, all
 //! compiled into the binary (no files are read at run time, no Node.js is needed). The
-//! script is one closure kept in four files by concept: `viewer.js` (connection, state,
+//! script is one closure kept in six files by concept: `viewer.js` (connection, state,
 //! frames, camera, controls), `viewer-tf.js` (the transfer-function editor),
-//! `viewer-slices.js` (slices and probe) and `viewer-labels.js` (the label panel), the last
-//! three inlined where `viewer.js` names them.
+//! `viewer-slices.js` (slices and probe), `viewer-labels.js` (the label panel),
+//! `viewer-clip.js` (the crop box and plane widgets) and `viewer-tf2d.js` (the 2D
+//! transfer-function editor), the last five inlined where `viewer.js` names them.
 
 const HTML: &str = include_str!("../assets/index.html");
 const CSS: &str = include_str!("../assets/viewer.css");
@@ -11,6 +12,8 @@ const JS: &str = include_str!("../assets/viewer.js");
 const TF_JS: &str = include_str!("../assets/viewer-tf.js");
 const SLICES_JS: &str = include_str!("../assets/viewer-slices.js");
 const LABELS_JS: &str = include_str!("../assets/viewer-labels.js");
+const CLIP_JS: &str = include_str!("../assets/viewer-clip.js");
+const TF2D_JS: &str = include_str!("../assets/viewer-tf2d.js");
 
 /// The page as served: one HTML document holding its style and script.
 pub fn page() -> String {
@@ -18,6 +21,8 @@ pub fn page() -> String {
         "/*VIEWER_JS*/",
         &JS.replace("/*VIEWER_TF_JS*/", TF_JS)
             .replace("/*VIEWER_SLICES_JS*/", SLICES_JS)
-            .replace("/*VIEWER_LABELS_JS*/", LABELS_JS),
+            .replace("/*VIEWER_LABELS_JS*/", LABELS_JS)
+            .replace("/*VIEWER_CLIP_JS*/", CLIP_JS)
+            .replace("/*VIEWER_TF2D_JS*/", TF2D_JS),
     )
 }

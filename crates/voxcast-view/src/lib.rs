@@ -8,6 +8,7 @@ pub mod engine;
 pub mod guard;
 pub mod histogram;
 mod imported;
+pub mod joint_histogram;
 pub mod labels;
 pub mod progressive;
 pub mod protocol;

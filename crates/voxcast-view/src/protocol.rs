@@ -94,6 +94,12 @@ pub enum ClientMessage {
         /// Grid indices (i, j, k).
         point: [u32; 3],
     },
+    /// The value × gradient-magnitude histogram (the 2D transfer-function editor's
+    /// backdrop).
+    Histogram2d {
+        /// Echoed in the answer.
+        id: u64,
+    },
     /// The scene JSON of this state (what "save scene" downloads).
     Save {
         /// Echoed in the answer.
@@ -126,7 +132,7 @@ pub fn parse(text: &str, limits: &Limits) -> Result<ClientMessage, String> {
                 ));
             }
         }
-        ClientMessage::Probe { .. } => {}
+        ClientMessage::Probe { .. } | ClientMessage::Histogram2d { .. } => {}
     }
     Ok(message)
 }
@@ -340,4 +346,15 @@ mod tests {
         assert_eq!(p, b"abc");
         assert!(split_binary(&b[..3]).is_none());
     }
+}
+
+/// The camera a frame was rendered with, as its header carries it: the page projects its
+/// clipping widgets with the very camera the engine placed (eye, unit forward/right/up,
+/// projection, half the view height at unit distance or in world units, the frame's size).
+pub fn placed_camera(c: &voxcast::camera::Camera) -> serde_json::Value {
+    serde_json::json!({
+        "eye": c.eye.to_array(), "forward": c.forward.to_array(), "right": c.right.to_array(),
+        "up": c.up.to_array(), "half_height": c.half_height, "projection": c.projection,
+        "width": c.width, "height": c.height,
+    })
 }

@@ -81,6 +81,8 @@ pub(crate) struct Shared {
     pub threads: usize,
     pub target_ms: f64,
     pub settle_ms: u64,
+    /// The 2D editor's joint histogram, made on first request.
+    pub joint_histogram: crate::joint_histogram::JointHistogramCache,
     token: Token,
     hosts: Vec<String>,
     page: String,
@@ -159,6 +161,7 @@ impl Viewer {
             threads: config.threads,
             target_ms: config.target_ms,
             settle_ms: config.settle_ms,
+            joint_histogram: Default::default(),
             token,
             sessions: AtomicUsize::new(0),
             cancelled: AtomicU64::new(0),

@@ -169,6 +169,17 @@ async fn handle(
                 "type": "probe", "id": id, "index": p.index, "value": p.value, "lps": p.lps,
             })))
         }
+        ClientMessage::Histogram2d { id } => {
+            let (shared, tx) = (shared.clone(), tx.clone());
+            tokio::task::spawn_blocking(move || {
+                let (fields, png) = shared.joint_histogram.get(&shared.volume);
+                let mut header = fields.clone();
+                header["type"] = json!("histogram2d");
+                header["id"] = json!(id);
+                let _ = tx.blocking_send(Message::Binary(protocol::binary(&header, png).into()));
+            });
+            None
+        }
         ClientMessage::Slices { id, point, window } => {
             let (volume, tx) = (shared.volume.clone(), tx.clone());
             tokio::task::spawn_blocking(move || {
@@ -304,6 +315,7 @@ fn worker(slot: &Slot, shared: &Shared, tx: &mpsc::Sender<Message>) {
                 "prepare_ms": prepare_ms, "render_ms": render_ms, "encode_ms": ms(start),
                 "samples": frame.samples, "memory_bytes": e.memory_bytes(),
                 "backend": e.describe(),
+                "camera": protocol::placed_camera(e.renderer().camera()),
             });
             if tx
                 .blocking_send(Message::Binary(protocol::binary(&header, &bytes).into()))

@@ -138,15 +138,20 @@ pub fn probe(volume: &Volume, point: [u32; 3]) -> Probe {
 
 /// Encodes a slice as an 8-bit grey PNG.
 pub fn encode_png(s: &Slice) -> Vec<u8> {
+    encode_grey(s.width as u32, s.height as u32, &s.pixels)
+}
+
+/// A grey 8-bit PNG of `pixels` (row by row), fast compression.
+pub fn encode_grey(width: u32, height: u32, pixels: &[u8]) -> Vec<u8> {
     let mut out = Vec::new();
-    let mut enc = png::Encoder::new(&mut out, s.width as u32, s.height as u32);
+    let mut enc = png::Encoder::new(&mut out, width, height);
     enc.set_color(png::ColorType::Grayscale);
     enc.set_depth(png::BitDepth::Eight);
     enc.set_compression(png::Compression::Fast);
     // Writing to memory cannot fail but for a size the encoder refuses, which a grid's
-    // in-plane dimensions (each below 2^24) never are.
+    // in-plane dimensions (each below 2^24) and the histograms' sizes never are.
     if let Ok(mut w) = enc.write_header() {
-        let _ = w.write_image_data(&s.pixels);
+        let _ = w.write_image_data(pixels);
     }
     out
 }
