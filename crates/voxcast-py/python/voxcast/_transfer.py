@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -69,10 +70,22 @@ class TransferFunction:
         preset: Optional[str] = None,
         two_d: Optional[Dict[str, Any]] = None,
         materials: Optional[Dict[str, Any]] = None,
+        preset_file: Optional[Union[str, "os.PathLike[str]"]] = None,
+        colormap: Optional[Dict[str, Any]] = None,
     ) -> None:
         spec: Dict[str, Any] = {}
         if preset is not None:
             spec["preset"] = str(preset)
+        if preset_file is not None:
+            # Absolute: the function (and a scene saved with it) finds the file from anywhere.
+            spec["preset_file"] = os.path.abspath(os.fspath(preset_file))
+        if colormap is not None:
+            if not isinstance(colormap, dict):
+                raise ValueError(f"transfer_function.colormap: expected a dict, got {type(colormap).__name__}")
+            cm = json.loads(json.dumps(colormap))
+            if isinstance(cm.get("file"), str):
+                cm["file"] = os.path.abspath(cm["file"])
+            spec["colormap"] = cm
         if space is not None:
             spec["space"] = space
         if opacity is not None:
@@ -102,6 +115,23 @@ class TransferFunction:
         """A named preset (see :func:`voxcast.presets`); keyword arguments (``opacity``,
         ``color``, ``space``, ``unit_distance``, ``gradient_opacity``) replace its parts."""
         return cls(preset=name, **overrides)
+
+    @classmethod
+    def from_preset_file(cls, path: Union[str, "os.PathLike[str]"], name: str, **overrides: Any) -> "TransferFunction":
+        """Entry ``name`` of a 3D Slicer ``presets.xml`` (its scalar and gradient opacity and
+        colour transfer), or a ParaView colour-map JSON's map ``name`` as the colours of the
+        grayscale ramp (``voxcast presets list FILE`` lists both). The scene keys
+        ``preset_file``/``preset`` and ``colormap``; a Slicer preset's shading and
+        interpolation are the scene's to set (``shading=``, ``interpolation=``)."""
+        path = os.fspath(path)
+        names = {e["name"]: e["kind"] for e in _native.preset_file_entries(path)}
+        if name not in names:
+            raise ValueError(f"{path}: no entry '{name}' (entries: {', '.join(sorted(names)) or 'none'})")
+        if names[name] == "colormap":
+            base = dict(preset="grayscale")
+            base.update(overrides)
+            return cls(colormap={"file": path, "name": name}, **base)
+        return cls(preset=name, preset_file=path, **overrides)
 
     @classmethod
     def from_dict(cls, spec: Dict[str, Any]) -> "TransferFunction":
