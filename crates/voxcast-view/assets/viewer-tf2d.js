@@ -19,7 +19,18 @@
   async function onJointHistogram(h, bytes) {
     joint = { header: h, img: await createImageBitmap(new Blob([bytes], { type: "image/png" })) };
     api.jointHistogram = h;
+    // Ticked before the axes were known: the first primitive is placed now.
+    if (tf2dPending) enableTf2d();
     drawTf2d();
+  }
+  let tf2dPending = false;
+  function enableTf2d() {
+    tf2dPending = false;
+    baseTf.two_d = { primitives: [newPrimitive("triangle")] };
+    tf2dSelected = 0;
+    syncTf2dControls();
+    drawTf2d();
+    applyTf();
   }
   // The value unit of the function's space in data units, and the largest gradient of the
   // histogram in the editor's gradient unit.
@@ -113,7 +124,7 @@
   function syncTf2dControls() {
     const p = primitives()[tf2dSelected];
     const on = !!baseTf.two_d;
-    $("tf2d-on").checked = on;
+    $("tf2d-on").checked = on || tf2dPending;
     for (const id of ["tf2d-box", "tf2d-triangle", "tf2d-gaussian", "tf2d-delete", "tf2d-color", "tf2d-opacity"]) $(id).disabled = !on;
     if (p && p.color) $("tf2d-color").value = hexColor(p.color);
     if (p && p.opacity !== undefined) $("tf2d-opacity").value = p.opacity;
@@ -132,11 +143,12 @@
     $("tf2d-on").addEventListener("change", () => {
       if ($("tf2d-on").checked) {
         askJoint();
-        baseTf.two_d = { primitives: [newPrimitive("triangle")] };
-        tf2dSelected = 0;
-      } else {
-        delete baseTf.two_d;
+        if (joint) enableTf2d();
+        else tf2dPending = true;
+        return;
       }
+      tf2dPending = false;
+      delete baseTf.two_d;
       syncTf2dControls();
       drawTf2d();
       applyTf();
