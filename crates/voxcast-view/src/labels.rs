@@ -74,9 +74,9 @@ pub fn for_view(
                                 (give one with `voxcast view … --labels FILE`)"
             .into()),
         (Some(server), Some(page)) => {
-            if page.source.is_some() && page.source != server.source
-                || page.fetch.is_some() && page.fetch != server.fetch
-            {
+            let other_file = (page.source.is_some() && page.source != server.source)
+                || (page.fetch.is_some() && page.fetch != server.fetch);
+            if other_file {
                 return Err("labels.source: the page restyles labels, it does not choose \
                             files (give the label file to `voxcast view --labels`)"
                     .into());
