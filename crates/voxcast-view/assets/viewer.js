@@ -1,19 +1,23 @@
 // voxcast view: the page. The server renders; this script keeps the view state (one scene
 // in the scene schema, minus the volume), turns input into render requests (at most one per
 // animation frame, flagged interactive while input moves), and draws what comes back.
+// `mountViewer(root, host)` runs one viewer in the markup under `root` (every element is
+// looked up there, so two viewers on a page keep apart); `host` carries the messages: the
+// page's WebSocket (`socketHost`) or a Jupyter widget's comm.
 "use strict";
-(() => {
-  const $ = (id) => document.getElementById(id);
-  const token = new URLSearchParams(location.search).get("token") || "";
+// host: { open({ text, binary, closed }), send(msg), close(), initialView(helloScene),
+//   viewSettled(state) } — `initialView` and `viewSettled` may be absent.
+function mountViewer(root, host) {
+  const $ = (id) => root.querySelector("#" + id);
   const api = { frames: [], errors: [], lastFinal: null, hello: null, probe: null, slices: {}, record: false, recorded: [] };
-  window.voxcast = api;
+  root.voxcast = api;
+  let stopped = false;
 
   let hello = null;
   let state = null; // { transfer_function, camera, image, render }
   let start = null; // the starting state, for reset
   let baseTf = null; // the transfer function at shift 0 (explicit points)
   let shift = 0;
-  let socket = null;
   let nextId = 1;
   let dirty = false;
   let interactive = false;
@@ -31,14 +35,10 @@
 
   // ---------- connection ----------
   function connect() {
-    const url = `ws://${location.host}/ws?token=${encodeURIComponent(token)}`;
-    socket = new WebSocket(url);
-    socket.binaryType = "arraybuffer";
-    socket.onmessage = (ev) => (typeof ev.data === "string" ? onText(JSON.parse(ev.data)) : onBinary(ev.data));
-    socket.onclose = () => status("disconnected: reload the page (is `voxcast view` still running?)");
+    host.open({ text: onText, binary: onBinary, closed: status });
   }
   function send(msg) {
-    if (socket && socket.readyState === WebSocket.OPEN) socket.send(JSON.stringify(msg));
+    if (!stopped) host.send(msg);
   }
   function onText(m) {
     if (m.type === "hello") return onHello(m);
@@ -82,11 +82,9 @@
   function onHello(m) {
     hello = m;
     api.hello = m;
-    state = clone(m.scene);
+    state = clone(host.initialView ? host.initialView(m.scene) : m.scene);
     start = clone(m.scene);
     baseTf = explicitTf(state.transfer_function);
-    const fromUrl = cameraFromUrl();
-    if (fromUrl) state.camera = Object.assign(state.camera, fromUrl);
     const d = m.volume.dims;
     crosshair = d.map((n) => Math.floor(n / 2));
     sliceWindow = [m.volume.range[0], m.volume.range[1]];
@@ -164,7 +162,7 @@
       viewsSent.set(id, view);
       if (viewsSent.size > 500) viewsSent.delete(viewsSent.keys().next().value);
       send({ type: "render", id, interactive, quality: +$("quality").value, view });
-      if (!interactive) saveCameraToUrl();
+      if (!interactive && host.viewSettled) host.viewSettled(clone(state));
     }
   }
   function pump() {
@@ -174,7 +172,7 @@
       dirty = true;
     }
     trySend();
-    requestAnimationFrame(pump);
+    if (!stopped) requestAnimationFrame(pump);
   }
 
   // ---------- frames ----------
@@ -356,19 +354,6 @@
     cam.elevation = 0;
     requestRender(false);
   }
-  function cameraFromUrl() {
-    const m = /(?:^#|&)camera=([^&]*)/.exec(location.hash);
-    if (!m) return null;
-    try {
-      return JSON.parse(decodeURIComponent(m[1]));
-    } catch (e) {
-      return null;
-    }
-  }
-  function saveCameraToUrl() {
-    const hash = "#camera=" + encodeURIComponent(JSON.stringify(state.camera));
-    history.replaceState(null, "", location.pathname + location.search + hash);
-  }
 
   let dragging = false;
   function setupCamera() {
@@ -426,9 +411,12 @@
   }
 
   // ---------- controls ----------
+  // Each control's getter, to show a state set from outside (the kernel of a widget).
+  const refreshers = [];
   function bind(id, get, set, event = "input") {
     const el = $(id);
     get(el);
+    refreshers.push(() => get(el));
     el.addEventListener(event, () => {
       set(el);
       requestRender(event === "input" && el.type === "range");
@@ -478,7 +466,7 @@
       state.image.background = fromHex(e.value);
       state.image.composite_background = true;
     });
-    for (const b of document.querySelectorAll("#views button[data-view]")) {
+    for (const b of root.querySelectorAll("#views button[data-view]")) {
       b.addEventListener("click", () => setView(b.dataset.view));
     }
     $("reset").addEventListener("click", () => {
@@ -602,6 +590,74 @@
     applyTf(true, false);
   };
 
+  // A state set from outside (the kernel of a widget): the view, the controls and the editor
+  // follow, and it renders. Objects the controls hold (render, shading) are updated in place.
+  api.setView = (view) => {
+    if (!hello) return;
+    const sh = state.render.shading;
+    assignInPlace(sh, view.render.shading || {});
+    assignInPlace(state.render, Object.assign({}, view.render, { shading: sh }));
+    state.camera = clone(view.camera);
+    state.image = clone(view.image);
+    $("view").width = state.image.width;
+    $("view").height = state.image.height;
+    baseTf = explicitTf(view.transfer_function);
+    shift = 0;
+    $("shift").value = 0;
+    $("shift-out").textContent = "0";
+    $("preset").value = view.transfer_function.preset || "";
+    for (const r of refreshers) r();
+    showIso();
+    applyTf(false);
+    requestRender(false);
+  };
+  function assignInPlace(target, src) {
+    for (const k of Object.keys(target)) if (!(k in src)) delete target[k];
+    for (const [k, v] of Object.entries(src)) if (target[k] !== v) target[k] = clone(v);
+  }
+  // Ends this viewer: no more frames are asked for, the host's channel closes.
+  api.destroy = () => {
+    stopped = true;
+    host.close();
+  };
+
   connect();
   requestAnimationFrame(pump);
-})();
+  return api;
+}
+
+// The page's host: its WebSocket to `voxcast view` (with the URL's token), the camera kept
+// in the URL's fragment.
+function socketHost() {
+  const token = new URLSearchParams(location.search).get("token") || "";
+  let socket = null;
+  return {
+    open(on) {
+      socket = new WebSocket(`ws://${location.host}/ws?token=${encodeURIComponent(token)}`);
+      socket.binaryType = "arraybuffer";
+      socket.onmessage = (ev) => (typeof ev.data === "string" ? on.text(JSON.parse(ev.data)) : on.binary(ev.data));
+      socket.onclose = () => on.closed("disconnected: reload the page (is `voxcast view` still running?)");
+    },
+    send(msg) {
+      if (socket && socket.readyState === WebSocket.OPEN) socket.send(JSON.stringify(msg));
+    },
+    close() {
+      if (socket) socket.close();
+    },
+    initialView(scene) {
+      const view = JSON.parse(JSON.stringify(scene));
+      const m = /(?:^#|&)camera=([^&]*)/.exec(location.hash);
+      if (!m) return view;
+      try {
+        Object.assign(view.camera, JSON.parse(decodeURIComponent(m[1])));
+      } catch (e) {
+        // A fragment that is not ours: the scene's camera.
+      }
+      return view;
+    },
+    viewSettled(state) {
+      const hash = "#camera=" + encodeURIComponent(JSON.stringify(state.camera));
+      history.replaceState(null, "", location.pathname + location.search + hash);
+    },
+  };
+}

@@ -3,6 +3,8 @@
 //! script is one closure kept in three files by concept: `viewer.js` (connection, state,
 //! frames, camera, controls), `viewer-tf.js` (the transfer-function editor) and
 //! `viewer-slices.js` (slices and probe), the last two inlined where `viewer.js` names them.
+//! The script only defines `mountViewer(root, host)`; the page mounts it on its document
+//! with the WebSocket host, the Jupyter widget on its own element with the kernel's comm.
 
 const HTML: &str = include_str!("../assets/index.html");
 const CSS: &str = include_str!("../assets/viewer.css");
@@ -12,9 +14,23 @@ const SLICES_JS: &str = include_str!("../assets/viewer-slices.js");
 
 /// The page as served: one HTML document holding its style and script.
 pub fn page() -> String {
-    HTML.replace("/*VIEWER_CSS*/", CSS).replace(
-        "/*VIEWER_JS*/",
-        &JS.replace("/*VIEWER_TF_JS*/", TF_JS)
-            .replace("/*VIEWER_SLICES_JS*/", SLICES_JS),
-    )
+    HTML.replace("/*VIEWER_CSS*/", CSS)
+        .replace("/*VIEWER_JS*/", &script())
+}
+
+/// The viewer's script, whole: defines `mountViewer(root, host)` and `socketHost()`, starts
+/// nothing.
+pub fn script() -> String {
+    JS.replace("/*VIEWER_TF_JS*/", TF_JS)
+        .replace("/*VIEWER_SLICES_JS*/", SLICES_JS)
+}
+
+/// The viewer's stylesheet, written for a page of its own (other hosts scope it).
+pub fn css() -> &'static str {
+    CSS
+}
+
+/// The page's HTML, with `/*VIEWER_CSS*/` and `/*VIEWER_JS*/` where style and script go.
+pub fn html() -> &'static str {
+    HTML
 }

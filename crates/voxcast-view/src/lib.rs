@@ -4,16 +4,22 @@
 //! probe. `voxcast view` starts it.
 
 pub mod assets;
+mod conversation;
+mod embedded;
 pub mod engine;
 pub mod guard;
 pub mod histogram;
 mod imported;
+pub mod outbound;
 pub mod progressive;
 pub mod protocol;
 pub mod server;
 mod session;
 pub mod slices;
+mod worker;
 
+pub use embedded::Session;
 pub use engine::BackendChoice;
+pub use outbound::Outbound;
 pub use protocol::Limits;
 pub use server::{Viewer, ViewerConfig};

@@ -98,6 +98,34 @@ impl Drop for Live<'_> {
 }
 
 impl Shared {
+    /// What the sessions of `config` share: its scene with an absolute volume path and an
+    /// explicit transfer function, the hello, a fresh token; `hosts` and `page` for HTTP.
+    pub fn prepare(config: ViewerConfig, hosts: Vec<String>, page: String) -> Result<Shared> {
+        let token = Token::generate()?;
+        let mut scene = config.scene;
+        absolute_volume_path(&mut scene);
+        crate::imported::explicit_transfer_function(&mut scene)?;
+        let mut hello = hello(&scene, &config.volume, &config.limits);
+        crate::imported::add_to_hello(&mut hello, &config.preset_files);
+        let hello = hello.to_string();
+        Ok(Shared {
+            hosts,
+            page,
+            scene,
+            volume: config.volume,
+            bricks: config.bricks,
+            hello,
+            limits: config.limits,
+            backend: config.backend,
+            threads: config.threads,
+            target_ms: config.target_ms,
+            settle_ms: config.settle_ms,
+            token,
+            sessions: AtomicUsize::new(0),
+            cancelled: AtomicU64::new(0),
+        })
+    }
+
     /// The full scene of a page's state: the server's volume with the page's view, checked
     /// as a scene file would be.
     pub fn scene_for(&self, view: &ViewState) -> Result<Scene, String> {
@@ -139,29 +167,11 @@ impl Viewer {
             .await
             .with_context(|| format!("cannot listen on {}", config.bind))?;
         let addr = listener.local_addr()?;
-        let token = Token::generate()?;
-        let mut scene = config.scene;
-        absolute_volume_path(&mut scene);
-        crate::imported::explicit_transfer_function(&mut scene)?;
-        let mut hello = hello(&scene, &config.volume, &config.limits);
-        crate::imported::add_to_hello(&mut hello, &config.preset_files);
-        let hello = hello.to_string();
-        let shared = Arc::new(Shared {
-            hosts: guard::allowed_hosts(addr),
-            page: assets::page(),
-            scene,
-            volume: config.volume,
-            bricks: config.bricks,
-            hello,
-            limits: config.limits,
-            backend: config.backend,
-            threads: config.threads,
-            target_ms: config.target_ms,
-            settle_ms: config.settle_ms,
-            token,
-            sessions: AtomicUsize::new(0),
-            cancelled: AtomicU64::new(0),
-        });
+        let shared = Arc::new(Shared::prepare(
+            config,
+            guard::allowed_hosts(addr),
+            assets::page(),
+        )?);
         let app = Router::new()
             .route("/", get(page))
             .route("/ws", get(socket))

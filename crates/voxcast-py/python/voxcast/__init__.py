@@ -32,4 +32,15 @@ __all__ = [
     "save_animation",
     "DTYPES",
     "__version__",
+    "Viewer",
 ]
+
+
+def __getattr__(name: str):  # type: ignore[no-untyped-def]
+    # The notebook widget imports anywidget: loaded when first asked for, so the package works
+    # without it.
+    if name == "Viewer":
+        from ._widget import Viewer
+
+        return Viewer
+    raise AttributeError(f"module 'voxcast' has no attribute {name!r}")

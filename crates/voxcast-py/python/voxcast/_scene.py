@@ -9,7 +9,7 @@ import os
 import threading
 import warnings
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -209,6 +209,12 @@ class Scene:
         self._auto_tf = False
         self._label_array: Optional[np.ndarray] = None
         self._labelled: Optional[Tuple[Tuple[int, int], Any]] = None
+        # Called after every change of the scene's options (a widget showing it follows).
+        self._watchers: List[Callable[[], None]] = []
+
+    def _notify(self) -> None:
+        for watcher in list(self._watchers):
+            watcher()
 
     def _check_camera(self) -> None:
         """Places the camera around the volume now, so a camera that cannot render (the eye on
@@ -288,6 +294,7 @@ class Scene:
             self._volume = old
             raise
         self._cache = None
+        self._notify()
 
     @property
     def transfer_function(self) -> TransferFunction:
@@ -333,6 +340,7 @@ class Scene:
         self._d = _normalize(d)
         self._label_array = array
         self._cache = None
+        self._notify()
 
     def _native_volume(self) -> Any:
         """The volume handed to the engine: with the label array attached when there is one."""
@@ -375,6 +383,26 @@ class Scene:
             except ValueError:
                 self._d = old
                 raise
+        self._notify()
+
+    def _apply_view(self, view: Dict[str, Any]) -> None:
+        """Takes the page's part of a scene (transfer function, camera, image, render; a
+        viewer page's state) as it is; the backend stays the scene's."""
+        d = json.loads(json.dumps(self._d))
+        for section in ("transfer_function", "camera", "image", "render"):
+            d[section] = json.loads(json.dumps(view[section]))
+        d["render"]["backend"] = self._d["render"]["backend"]
+        self._d = _normalize(d)
+        self._auto_tf = False
+        self._notify()
+
+    def show(self, *, backend: Optional[str] = None, threads: int = 0) -> Any:
+        """The interactive viewer of this scene as a notebook widget (:class:`voxcast.Viewer`;
+        needs ``pip install 'voxcast[jupyter]'``): it renders in the kernel, and stays in step
+        with this scene both ways."""
+        from ._widget import Viewer
+
+        return Viewer(self, backend=backend, threads=threads)
 
     def replace(self, **changes: Any) -> "Scene":
         """A copy with some parts or options changed (same keywords as the constructor, plus
