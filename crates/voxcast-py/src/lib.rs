@@ -8,6 +8,7 @@
 mod classify;
 mod presets;
 mod renderer;
+mod view;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -497,6 +498,7 @@ fn _voxcast(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(resolve_transfer_function, m)?)?;
     m.add_function(wrap_pyfunction!(encode_png, m)?)?;
     m.add_function(wrap_pyfunction!(write_png, m)?)?;
+    view::register(m)?;
     m.add("ENGINE_VERSION", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

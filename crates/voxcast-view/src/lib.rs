@@ -4,18 +4,24 @@
 //! probe. `voxcast view` starts it.
 
 pub mod assets;
+mod conversation;
+mod embedded;
 pub mod engine;
 pub mod guard;
 pub mod histogram;
 mod imported;
 pub mod joint_histogram;
 pub mod labels;
+pub mod outbound;
 pub mod progressive;
 pub mod protocol;
 pub mod server;
 mod session;
 pub mod slices;
+mod worker;
 
+pub use embedded::Session;
 pub use engine::BackendChoice;
+pub use outbound::Outbound;
 pub use protocol::Limits;
 pub use server::{Viewer, ViewerConfig};

@@ -35,4 +35,15 @@ __all__ = [
     "Materials",
     "DTYPES",
     "__version__",
+    "Viewer",
 ]
+
+
+def __getattr__(name: str):  # type: ignore[no-untyped-def]
+    # The notebook widget imports anywidget: loaded when first asked for, so the package works
+    # without it.
+    if name == "Viewer":
+        from ._widget import Viewer
+
+        return Viewer
+    raise AttributeError(f"module 'voxcast' has no attribute {name!r}")
