@@ -31,7 +31,9 @@ fn write_balls(dir: &Path) -> (PathBuf, PathBuf) {
     for z in 0..N {
         for y in 0..N {
             for x in 0..N {
-                let d = |cx: i32| (x as i32 - cx).pow(2) + (y as i32 - 12).pow(2) + (z as i32 - 12).pow(2);
+                let d = |cx: i32| {
+                    (x as i32 - cx).pow(2) + (y as i32 - 12).pow(2) + (z as i32 - 12).pow(2)
+                };
                 let at = x + N * (y + N * z);
                 if d(7) <= 25 {
                     ids[at] = 1;
@@ -64,7 +66,14 @@ fn stderr(out: &Output) -> String {
 }
 
 /// The orthographic view along z (the scene key's camera), 48² pixels.
-const VIEW: &[&str] = &["--size", "48x48", "--projection", "orthographic", "--threads", "1"];
+const VIEW: &[&str] = &[
+    "--size",
+    "48x48",
+    "--projection",
+    "orthographic",
+    "--threads",
+    "1",
+];
 
 fn render(args: &[&str], out: &Path) -> Vec<u8> {
     let mut a = vec!["render"];
@@ -79,8 +88,17 @@ fn render(args: &[&str], out: &Path) -> Vec<u8> {
 fn the_flags_draw_the_labels_as_the_scene_key_does() {
     let dir = scratch("flags");
     let (img, seg) = write_balls(&dir);
+    let scene = dir.join("scene.json");
     let by_flags = render(
-        &[img.to_str().unwrap(), "--labels", seg.to_str().unwrap(), "--label-mode", "labels"],
+        &[
+            img.to_str().unwrap(),
+            "--labels",
+            seg.to_str().unwrap(),
+            "--label-mode",
+            "labels",
+            "--save-scene",
+            scene.to_str().unwrap(),
+        ],
         &dir.join("flags.png"),
     );
     // Both palette colours appear: the two balls, each its own colour.
@@ -91,16 +109,16 @@ fn the_flags_draw_the_labels_as_the_scene_key_does() {
         .collect();
     assert!(colours.len() >= 2, "two labels, two colours: {colours:?}");
 
-    let scene = dir.join("scene.json");
-    let json = serde_json::json!({
-        "volume": {"source": "image.nrrd"},
-        "transfer_function": {"preset": "grayscale"},
-        "labels": {"source": "seg.nrrd", "mode": "labels"},
-    });
-    std::fs::write(&scene, json.to_string()).unwrap();
+    // The flags became the scene's `labels` key, which renders the same image.
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&scene).unwrap()).unwrap();
+    let labels = &saved["labels"];
+    assert_eq!(labels["mode"], "labels");
+    assert!(
+        labels["source"].as_str().unwrap().ends_with("seg.nrrd"),
+        "{labels}"
+    );
     let by_key = render(&[scene.to_str().unwrap()], &dir.join("key.png"));
-    // The automatic scene of a file and the scene file differ only in the transfer function,
-    // which `labels` mode does not draw.
     assert_eq!(by_flags, by_key, "flags and scene key give the same image");
 
     let nearest = render(
@@ -115,22 +133,43 @@ fn the_flags_draw_the_labels_as_the_scene_key_does() {
         ],
         &dir.join("nearest.png"),
     );
-    assert_ne!(by_flags, nearest, "nearest boundaries are staircases, smooth ones round");
+    assert_ne!(
+        by_flags, nearest,
+        "nearest boundaries are staircases, smooth ones round"
+    );
 }
 
 #[test]
 fn a_label_file_alone_is_drawn_as_its_labels() {
     let dir = scratch("alone");
     let (img, seg) = write_balls(&dir);
-    let alone = render(&[seg.to_str().unwrap(), "--label-mode", "labels"], &dir.join("alone.png"));
+    let alone = render(
+        &[seg.to_str().unwrap(), "--label-mode", "labels"],
+        &dir.join("alone.png"),
+    );
     let over = render(
-        &[img.to_str().unwrap(), "--labels", seg.to_str().unwrap(), "--label-mode", "labels"],
+        &[
+            img.to_str().unwrap(),
+            "--labels",
+            seg.to_str().unwrap(),
+            "--label-mode",
+            "labels",
+        ],
         &dir.join("over.png"),
     );
-    assert_eq!(alone, over, "the labels alone do not depend on an image under them");
+    assert_eq!(
+        alone, over,
+        "the labels alone do not depend on an image under them"
+    );
     // Colorize draws the image's opacity: a different picture.
     let colorize = render(
-        &[img.to_str().unwrap(), "--labels", seg.to_str().unwrap(), "--label-mode", "colorize"],
+        &[
+            img.to_str().unwrap(),
+            "--labels",
+            seg.to_str().unwrap(),
+            "--label-mode",
+            "colorize",
+        ],
         &dir.join("colorize.png"),
     );
     assert_ne!(alone, colorize);
@@ -144,14 +183,37 @@ fn bad_label_flags_and_files_are_named() {
     let o = out.to_str().unwrap();
     let (img, seg) = (img.to_str().unwrap(), seg.to_str().unwrap());
 
-    let e = stderr(&voxcast(&["render", img, "--labels", seg, "--label-mode", "paint", "-o", o]));
+    let e = stderr(&voxcast(&[
+        "render",
+        img,
+        "--labels",
+        seg,
+        "--label-mode",
+        "paint",
+        "-o",
+        o,
+    ]));
     assert!(e.contains("--label-mode paint"), "{e}");
     let e = stderr(&voxcast(&[
-        "render", img, "--labels", seg, "--label-interpolation", "cubic", "-o", o,
+        "render",
+        img,
+        "--labels",
+        seg,
+        "--label-interpolation",
+        "cubic",
+        "-o",
+        o,
     ]));
     assert!(e.contains("--label-interpolation cubic"), "{e}");
     let missing = dir.join("missing.nrrd");
-    let e = stderr(&voxcast(&["render", img, "--labels", missing.to_str().unwrap(), "-o", o]));
+    let e = stderr(&voxcast(&[
+        "render",
+        img,
+        "--labels",
+        missing.to_str().unwrap(),
+        "-o",
+        o,
+    ]));
     assert!(e.contains("missing.nrrd"), "{e}");
 
     // A label map on another grid.
@@ -163,7 +225,14 @@ fn bad_label_flags_and_files_are_named() {
         &Default::default(),
     )
     .unwrap();
-    let e = stderr(&voxcast(&["render", img, "--labels", small.to_str().unwrap(), "-o", o]));
+    let e = stderr(&voxcast(&[
+        "render",
+        img,
+        "--labels",
+        small.to_str().unwrap(),
+        "-o",
+        o,
+    ]));
     assert!(e.contains("labels.source"), "{e}");
 
     // Ids that are not whole numbers.
@@ -175,7 +244,14 @@ fn bad_label_flags_and_files_are_named() {
         &Default::default(),
     )
     .unwrap();
-    let e = stderr(&voxcast(&["render", img, "--labels", frac.to_str().unwrap(), "-o", o]));
+    let e = stderr(&voxcast(&[
+        "render",
+        img,
+        "--labels",
+        frac.to_str().unwrap(),
+        "-o",
+        o,
+    ]));
     assert!(e.contains("labels.source"), "{e}");
     assert!(!out.exists(), "no image written on a failure");
 }

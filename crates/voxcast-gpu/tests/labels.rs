@@ -167,13 +167,24 @@ fn cut_faces_on_labels_match_the_cpu() {
             cut_faces: false,
             ..cut.render.clip.clone().unwrap()
         });
-        let render_cpu = |s: &Scene| Renderer::new(s, volume.clone(), 0).unwrap().render(None).image;
+        let render_cpu = |s: &Scene| {
+            Renderer::new(s, volume.clone(), 0)
+                .unwrap()
+                .render(None)
+                .image
+        };
         let (plain, faced) = (render_cpu(&s), render_cpu(&cut));
-        assert!(plain.pixels != faced.pixels, "{mode}: the cut faces shade differently");
+        assert!(
+            plain.pixels != faced.pixels,
+            "{mode}: the cut faces shade differently"
+        );
         let mut gpu = GpuRenderer::new(ctx.clone(), &cut, volume.clone()).expect("gpu");
         let gpu = gpu.render().expect("frame").image;
         let (p, off) = compare(&gpu, &faced);
-        eprintln!("{mode} with cut faces: PSNR {p:.1} dB, {:.2}% off", off * 100.0);
+        eprintln!(
+            "{mode} with cut faces: PSNR {p:.1} dB, {:.2}% off",
+            off * 100.0
+        );
         assert!(p >= 40.0 && off < 0.01, "{mode}: PSNR {p:.1}, {off}");
     }
 }
@@ -193,11 +204,20 @@ fn restyled_labels_match_a_fresh_renderer() {
         labels.entries.get_mut("2").unwrap().visible = Some(true);
         gpu.set_labels(labels.clone()).expect("restyle on the GPU");
         cpu.set_labels(labels.clone()).expect("restyle on the CPU");
-        let fresh = Renderer::new(&target, volume.clone(), 0).unwrap().render(None).image;
+        let fresh = Renderer::new(&target, volume.clone(), 0)
+            .unwrap()
+            .render(None)
+            .image;
         let restyled = cpu.render(None).image;
-        assert!(restyled.pixels == fresh.pixels, "{mode}: CPU restyle is a fresh render");
+        assert!(
+            restyled.pixels == fresh.pixels,
+            "{mode}: CPU restyle is a fresh render"
+        );
         let (p, off) = compare(&gpu.render().expect("frame").image, &fresh);
-        eprintln!("restyled to {mode} {interpolation}: PSNR {p:.1} dB, {:.2}% off", off * 100.0);
+        eprintln!(
+            "restyled to {mode} {interpolation}: PSNR {p:.1} dB, {:.2}% off",
+            off * 100.0
+        );
         assert!(p >= 40.0 && off < 0.01, "{mode}: PSNR {p:.1}, {off}");
     }
     // The file cannot change, and labels cannot appear on a renderer made without them.

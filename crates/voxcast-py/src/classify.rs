@@ -59,13 +59,14 @@ pub(crate) fn classify_materials<'py>(
             "materials: the fractions would not fit in memory",
         ));
     }
-    let (model, fractions) = py.detach(|| -> voxcast::Result<_> {
-        let bins = ValueBins::of(&v);
-        let model = MaterialModel::fit(&bins, materials, init, basis)?;
-        let fractions = material::classify(&v, &model, method);
-        Ok((model, fractions))
-    })
-    .map_err(to_py)?;
+    let (model, fractions) = py
+        .detach(|| -> voxcast::Result<_> {
+            let bins = ValueBins::of(&v);
+            let model = MaterialModel::fit(&bins, materials, init, basis)?;
+            let fractions = material::classify(&v, &model, method);
+            Ok((model, fractions))
+        })
+        .map_err(to_py)?;
     let shares = model.volume_shares();
     let report = serde_json::json!({
         "materials": model.materials.iter().zip(&shares).map(|(m, s)| serde_json::json!({

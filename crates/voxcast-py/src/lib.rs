@@ -6,7 +6,7 @@
 //! (`Volume`, `TransferFunction`, `Camera`, `Scene`, …) lives in `python/voxcast/`.
 
 mod classify;
-mod presets;
+mod preset_files;
 mod renderer;
 mod view;
 
@@ -486,7 +486,7 @@ fn _voxcast(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<renderer::NativeRenderer>()?;
     m.add_function(wrap_pyfunction!(classify::classify_materials, m)?)?;
     m.add_function(wrap_pyfunction!(classify::plot_materials, m)?)?;
-    m.add_function(wrap_pyfunction!(presets::preset_file_entries, m)?)?;
+    m.add_function(wrap_pyfunction!(preset_files::preset_file_entries, m)?)?;
     m.add_function(wrap_pyfunction!(normalize_scene, m)?)?;
     m.add_function(wrap_pyfunction!(check_camera, m)?)?;
     m.add_function(wrap_pyfunction!(load_scene, m)?)?;

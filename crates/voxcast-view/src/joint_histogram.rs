@@ -23,11 +23,8 @@ impl JointHistogramCache {
     pub fn get(&self, volume: &Volume) -> &(serde_json::Value, Vec<u8>) {
         self.0.get_or_init(|| {
             let h = JointHistogram::of(volume, VALUE_BINS, GRADIENT_BINS);
-            let png = crate::slices::encode_grey(
-                VALUE_BINS as u32,
-                GRADIENT_BINS as u32,
-                &h.log_image(),
-            );
+            let png =
+                crate::slices::encode_grey(VALUE_BINS as u32, GRADIENT_BINS as u32, &h.log_image());
             let spacing = volume.grid().spacing;
             let header = json!({
                 "value_range": [h.values.min, h.values.max],

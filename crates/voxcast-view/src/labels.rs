@@ -18,11 +18,9 @@ fn map_of(scene: &Scene, volume: &Volume) -> Option<Arc<LabelMap>> {
     let spec = scene.labels.as_ref()?;
     match (volume.labels(), &spec.source) {
         (Some(m), _) => Some(m.clone()),
-        (None, None) => {
-            LabelMap::from_voxels(volume.data(), volume.grid().dims, "volume.source")
-                .ok()
-                .map(Arc::new)
-        }
+        (None, None) => LabelMap::from_voxels(volume.data(), volume.grid().dims, "volume.source")
+            .ok()
+            .map(Arc::new),
         (None, Some(_)) => None,
     }
 }
@@ -77,9 +75,11 @@ pub fn for_view(
             let other_file = (page.source.is_some() && page.source != server.source)
                 || (page.fetch.is_some() && page.fetch != server.fetch);
             if other_file {
-                return Err("labels.source: the page restyles labels, it does not choose \
+                return Err(
+                    "labels.source: the page restyles labels, it does not choose \
                             files (give the label file to `voxcast view --labels`)"
-                    .into());
+                        .into(),
+                );
             }
             let mut spec = page.clone();
             spec.source = server.source.clone();
@@ -141,7 +141,10 @@ mod tests {
         let present = h["present"].as_array().unwrap();
         let ids: Vec<u64> = present.iter().map(|p| p["id"].as_u64().unwrap()).collect();
         assert_eq!(ids, [0, 1, 3]);
-        let voxels: Vec<u64> = present.iter().map(|p| p["voxels"].as_u64().unwrap()).collect();
+        let voxels: Vec<u64> = present
+            .iter()
+            .map(|p| p["voxels"].as_u64().unwrap())
+            .collect();
         assert_eq!(voxels, [3, 3, 2]);
         assert_eq!(present[0]["visible"], false);
         assert_eq!(present[1]["visible"], true);

@@ -761,8 +761,8 @@ mod bricked;
 mod kernel;
 mod lod;
 mod rays;
-mod tables;
 mod restyle_labels;
+mod tables;
 mod tiles;
 
 pub use kernel::{cpu_features, Kernel};

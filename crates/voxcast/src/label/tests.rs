@@ -560,7 +560,10 @@ fn cut_faces_shade_label_samples_with_the_plane_normal() {
     };
     let (plain, face) = (centre(false), centre(true));
     assert!((plain.w - 1.0).abs() < 1e-6 && (face.w - 1.0).abs() < 1e-6);
-    assert!((plain.x - 1.0).abs() < 1e-4, "unshaded inside the label: {plain}");
+    assert!(
+        (plain.x - 1.0).abs() < 1e-4,
+        "unshaded inside the label: {plain}"
+    );
     assert!((face.x - 0.9).abs() < 1e-4, "lit by the cut face: {face}");
     assert!(face.y.abs() < 1e-6 && face.z.abs() < 1e-6);
 }
