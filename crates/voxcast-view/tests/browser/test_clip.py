@@ -20,6 +20,8 @@ def drag(page, start, end, steps=12):
 
 
 def handles(page, kind):
+    # The panel's checkboxes may have scrolled the view away: back into sight first.
+    page.locator("#view").scroll_into_view_if_needed()
     return [h for h in page.evaluate("window.voxcast.clipHandles()") if h["kind"] == kind]
 
 

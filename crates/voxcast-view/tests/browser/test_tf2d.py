@@ -25,6 +25,7 @@ def test_the_2d_editor_classifies_by_its_primitives(browser, demo, tmp_path):
     one_d = final_png(page)
     last = page.evaluate("window.voxcast.lastFinal.id")
     page.click("#tf2d-panel summary")
+    page.locator("#tf2d").scroll_into_view_if_needed()
     page.check("#tf2d-on")
     last = wait_final(page, last)
     page.wait_for_function("() => window.voxcast.jointHistogram !== undefined")
