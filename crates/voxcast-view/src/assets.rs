@@ -4,22 +4,23 @@
 //! frames, camera, controls), `viewer-tf.js` (the transfer-function editor) and
 //! `viewer-slices.js` (slices and probe), the last two inlined where `viewer.js` names them.
 //! The script only defines `mountViewer(root, host)`; the page mounts it on its document
-//! with the WebSocket host, the Jupyter widget on its own element with the kernel's comm.
+//! with the WebSocket host of `viewer-socket.js`, the Jupyter widget on its own element with
+//! the kernel's comm.
 
 const HTML: &str = include_str!("../assets/index.html");
 const CSS: &str = include_str!("../assets/viewer.css");
 const JS: &str = include_str!("../assets/viewer.js");
 const TF_JS: &str = include_str!("../assets/viewer-tf.js");
 const SLICES_JS: &str = include_str!("../assets/viewer-slices.js");
+const SOCKET_JS: &str = include_str!("../assets/viewer-socket.js");
 
 /// The page as served: one HTML document holding its style and script.
 pub fn page() -> String {
     HTML.replace("/*VIEWER_CSS*/", CSS)
-        .replace("/*VIEWER_JS*/", &script())
+        .replace("/*VIEWER_JS*/", &format!("{}\n{SOCKET_JS}", script()))
 }
 
-/// The viewer's script, whole: defines `mountViewer(root, host)` and `socketHost()`, starts
-/// nothing.
+/// The viewer's script, whole: defines `mountViewer(root, host)`, starts nothing.
 pub fn script() -> String {
     JS.replace("/*VIEWER_TF_JS*/", TF_JS)
         .replace("/*VIEWER_SLICES_JS*/", SLICES_JS)

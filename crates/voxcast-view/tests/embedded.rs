@@ -80,10 +80,26 @@ fn bad_messages_get_an_error_reply_and_the_session_goes_on() {
     let mut state = view(&scene());
     state["render"]["step"] = json!(0.001);
     let e = reply(&s, json!({"type": "render", "id": 4, "view": state})).unwrap();
-    assert_eq!((e["type"].as_str(), e["id"].as_u64()), (Some("error"), Some(4)));
+    assert_eq!(e["type"], "error");
+    assert!(
+        e["message"].as_str().unwrap().contains("render.step"),
+        "{e}"
+    );
+    // A view the scene refuses (validated with the volume): the error names the request.
+    let mut state = view(&scene());
+    state["camera"]["up"] = json!([0.0, 0.0, 0.0]);
+    let e = reply(&s, json!({"type": "render", "id": 7, "view": state})).unwrap();
+    assert_eq!(
+        (e["type"].as_str(), e["id"].as_u64()),
+        (Some("error"), Some(7))
+    );
     let p = reply(&s, json!({"type": "probe", "id": 5, "point": [16, 16, 16]})).unwrap();
     assert_eq!(p["type"], "probe");
-    assert!(reply(&s, json!({"type": "render", "id": 6, "view": view(&scene())})).is_none());
+    assert!(reply(
+        &s,
+        json!({"type": "render", "id": 6, "view": view(&scene())})
+    )
+    .is_none());
     final_frame(&s, 6);
 }
 
@@ -134,13 +150,23 @@ fn a_newer_request_wins_and_close_ends_the_session() {
     slow["render"]["acceleration"] = json!("none");
     assert!(reply(&s, json!({"type": "render", "id": 1, "view": slow})).is_none());
     std::thread::sleep(Duration::from_millis(100));
-    assert!(reply(&s, json!({"type": "render", "id": 2, "view": view(&scene())})).is_none());
+    assert!(reply(
+        &s,
+        json!({"type": "render", "id": 2, "view": view(&scene())})
+    )
+    .is_none());
     let start = Instant::now();
     let (h, _) = final_frame(&s, 2);
     assert_eq!(h["id"], 2);
-    assert!(start.elapsed() < Duration::from_secs(30), "the slow frame was cancelled");
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "the slow frame was cancelled"
+    );
     assert!(reply(&s, json!({"type": "render", "id": 3, "view": slow})).is_none());
     s.close();
     s.close();
-    assert!(s.next(Duration::from_millis(50)).is_none(), "nothing after close");
+    assert!(
+        s.next(Duration::from_millis(50)).is_none(),
+        "nothing after close"
+    );
 }

@@ -4,22 +4,33 @@
 // messages go to it with model.send, frames and slices come back as custom messages with
 // one binary buffer. The `view` trait is the state both sides keep in step.
 
+// Every view of the widget gets every message the kernel sends: each view takes only the
+// answers to its own requests (and the errors that name none).
 function widgetHost(model) {
   let handler = null;
   let lastSent = null;
+  const mine = new Set();
+  const ours = (id) => id === null || id === undefined || mine.has(id);
   return {
     open(on) {
       handler = (msg, buffers) => {
-        if (msg.kind === "text") on.text(JSON.parse(msg.text));
-        else if (msg.kind === "binary" && buffers && buffers.length) {
+        if (msg.kind === "text") {
+          const m = JSON.parse(msg.text);
+          if (ours(m.id)) on.text(m);
+        } else if (msg.kind === "binary" && buffers && buffers.length) {
           const b = buffers[0];
-          on.binary(b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength));
+          const buf = b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength);
+          const n = new DataView(buf).getUint32(0, true);
+          const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+          if (ours(header.id)) on.binary(buf);
         }
       };
       model.on("msg:custom", handler);
       on.text(JSON.parse(model.get("_hello")));
     },
     send(msg) {
+      mine.add(msg.id);
+      if (mine.size > 2000) mine.delete(mine.values().next().value);
       model.send(msg);
     },
     close() {

@@ -186,8 +186,8 @@ class Viewer(anywidget.AnyWidget):
                 self._still.notify_all()
 
     def _on_page_message(self, _widget: Any, content: Dict[str, Any], _buffers: Any) -> None:
-        """A message from the page: checked and acted on by the session; a settled render
-        request also moves ``viewer.scene``."""
+        """A message from the page (a custom widget message): checked and acted on by the
+        session. (The page's settled state arrives through the ``view`` trait.)"""
         self.receive(content)
 
     def receive(self, message: Any) -> Optional[Dict[str, Any]]:
@@ -288,29 +288,33 @@ class Viewer(anywidget.AnyWidget):
         """The newest full-quality frame of the scene's size, PNG bytes (None before the first)."""
         return self._last_png
 
-    def _bundle(self) -> Dict[str, Any]:
-        data = dict(super()._repr_mimebundle_() or {})
+    def _bundle(self) -> "tuple[Dict[str, Any], Dict[str, Any]]":
+        """The output's data (the widget view, text, and the still as PNG) and metadata."""
+        base = super()._repr_mimebundle_()
+        data, metadata = base if isinstance(base, tuple) else (base or {}, {})
+        data = dict(data)
         if self._last_png is not None:
             data["image/png"] = base64.b64encode(self._last_png).decode("ascii")
-        return data
+        return data, dict(metadata or {})
 
-    def _repr_mimebundle_(self, **kwargs: Any) -> Dict[str, Any]:
+    def _repr_mimebundle_(self, **kwargs: Any) -> "tuple[Dict[str, Any], Dict[str, Any]]":
         return self._bundle()
 
     def _ipython_display_(self) -> None:
         """Displays the widget with a display id, so its still image can be updated."""
         from IPython.display import display
 
-        handle = display(self._bundle(), raw=True, display_id=True)
+        data, metadata = self._bundle()
+        handle = display(data, metadata=metadata, raw=True, display_id=True)
         if handle is not None:
             self._handles.append(handle)
 
     def _update_displays(self) -> None:
         if not self._handles or self._last_png is None:
             return
-        bundle = self._bundle()
+        data, metadata = self._bundle()
         for handle in self._handles:
-            handle.update(bundle, raw=True)
+            handle.update(data, metadata=metadata, raw=True)
 
     def close(self) -> None:
         """Ends the session (its render thread and renderer) and closes the widget."""

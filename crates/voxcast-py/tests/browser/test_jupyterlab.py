@@ -64,7 +64,8 @@ def lab(tmp_path_factory):
     log = open(root / "lab.log", "w")
     proc = subprocess.Popen(
         [sys.executable, "-m", "jupyter", "lab", "--no-browser", f"--port={port}", "--ip=127.0.0.1",
-         "--ServerApp.port_retries=0", f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={root}"],
+         "--ServerApp.port_retries=0", f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={root}",
+         *(["--allow-root"] if os.geteuid() == 0 else [])],
         cwd=root, env=env, stdout=log, stderr=subprocess.STDOUT,
     )
     base = f"http://127.0.0.1:{port}"
@@ -114,9 +115,11 @@ def test_a_drag_in_the_widget_turns_the_view_and_the_kernel_scene(lab):
     with sync_api.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
         try:
-            page = browser.new_page(viewport={"width": 1280, "height": 900})
+            page = browser.new_page(viewport={"width": 1600, "height": 1000})
             page.goto(f"{base}/lab/tree/widget.ipynb?token={token}")
             page.wait_for_selector(".jp-Notebook .jp-Cell .jp-InputArea-editor", timeout=90_000)
+            # Room for the widget: the file browser folded away (its tab toggles it).
+            page.locator(".jp-SideBar.jp-mod-left [data-id='filebrowser']").click()
             wait_for_idle_kernel(base, token)
             run_cell(page, 0)
             page.wait_for_function(FINAL, timeout=120_000)
@@ -140,6 +143,9 @@ def test_a_drag_in_the_widget_turns_the_view_and_the_kernel_scene(lab):
             camera = page.evaluate("() => document.querySelector('.voxcast-viewer').voxcast.state().camera")
             assert camera["azimuth"] != start_az
             if os.environ.get("VOXCAST_JUPYTER_SCREENSHOT"):
+                # JupyterLab's toasts (its news question) would cover the panel.
+                page.add_style_tag(content=".Toastify, .jp-toast-container { display: none !important; }")
+                page.locator(".jp-Notebook .jp-Cell").first.scroll_into_view_if_needed()
                 page.screenshot(path=os.environ["VOXCAST_JUPYTER_SCREENSHOT"])
             # The kernel's scene has the page's camera once the settled view reached it.
             deadline = time.monotonic() + 30
