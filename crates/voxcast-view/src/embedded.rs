@@ -23,7 +23,8 @@ pub struct Session {
     conversation: Mutex<Conversation>,
     hello: String,
     queue: Mutex<Option<Receiver<Outbound>>>,
-    /// Kept so the queue stays open between a worker's messages.
+    /// The session's own end of the queue: `next` waits out its timeout (rather than
+    /// returning at once) while no worker or slice thread holds a sender.
     _sender: SyncSender<Outbound>,
 }
 
