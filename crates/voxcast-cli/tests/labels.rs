@@ -180,78 +180,41 @@ fn bad_label_flags_and_files_are_named() {
     let dir = scratch("errors");
     let (img, seg) = write_balls(&dir);
     let out = dir.join("x.png");
-    let o = out.to_str().unwrap();
-    let (img, seg) = (img.to_str().unwrap(), seg.to_str().unwrap());
-
-    let e = stderr(&voxcast(&[
-        "render",
-        img,
-        "--labels",
-        seg,
-        "--label-mode",
-        "paint",
-        "-o",
-        o,
-    ]));
-    assert!(e.contains("--label-mode paint"), "{e}");
-    let e = stderr(&voxcast(&[
-        "render",
-        img,
-        "--labels",
-        seg,
-        "--label-interpolation",
-        "cubic",
-        "-o",
-        o,
-    ]));
-    assert!(e.contains("--label-interpolation cubic"), "{e}");
-    let missing = dir.join("missing.nrrd");
-    let e = stderr(&voxcast(&[
-        "render",
-        img,
-        "--labels",
-        missing.to_str().unwrap(),
-        "-o",
-        o,
-    ]));
-    assert!(e.contains("missing.nrrd"), "{e}");
-
-    // A label map on another grid.
-    let small = dir.join("small.nrrd");
-    let grid = Grid::new([N, N, N - 1], [1.0; 3], [0.0; 3]).unwrap();
-    voxcast_io::write(
+    // A label map on another grid, and ids that are not whole numbers.
+    let (small, frac) = (dir.join("small.nrrd"), dir.join("fractions.nrrd"));
+    let write = |path: &Path, volume: Volume| {
+        voxcast_io::write(path, &volume, &Default::default()).unwrap()
+    };
+    let grid = |z: usize| Grid::new([N, N, z], [1.0; 3], [0.0; 3]).unwrap();
+    write(
         &small,
-        &Volume::from_vec(grid, vec![1u8; N * N * (N - 1)]).unwrap(),
-        &Default::default(),
-    )
-    .unwrap();
-    let e = stderr(&voxcast(&[
-        "render",
-        img,
-        "--labels",
-        small.to_str().unwrap(),
-        "-o",
-        o,
-    ]));
-    assert!(e.contains("labels.source"), "{e}");
-
-    // Ids that are not whole numbers.
-    let frac = dir.join("fractions.nrrd");
-    let grid = Grid::new([N; 3], [1.0; 3], [0.0; 3]).unwrap();
-    voxcast_io::write(
+        Volume::from_vec(grid(N - 1), vec![1u8; N * N * (N - 1)]).unwrap(),
+    );
+    write(
         &frac,
-        &Volume::from_vec(grid, vec![0.5f32; N * N * N]).unwrap(),
-        &Default::default(),
-    )
-    .unwrap();
-    let e = stderr(&voxcast(&[
-        "render",
-        img,
-        "--labels",
-        frac.to_str().unwrap(),
-        "-o",
-        o,
-    ]));
-    assert!(e.contains("labels.source"), "{e}");
+        Volume::from_vec(grid(N), vec![0.5f32; N * N * N]).unwrap(),
+    );
+    let (img, seg) = (img.to_str().unwrap(), seg.to_str().unwrap());
+    let missing = dir.join("missing.nrrd");
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["--labels", seg, "--label-mode", "paint"],
+            "--label-mode paint",
+        ),
+        (
+            &["--labels", seg, "--label-interpolation", "cubic"],
+            "--label-interpolation cubic",
+        ),
+        (&["--labels", missing.to_str().unwrap()], "missing.nrrd"),
+        (&["--labels", small.to_str().unwrap()], "labels.source"),
+        (&["--labels", frac.to_str().unwrap()], "labels.source"),
+    ];
+    for (flags, named) in cases {
+        let mut args = vec!["render", img];
+        args.extend_from_slice(flags);
+        args.extend_from_slice(&["-o", out.to_str().unwrap()]);
+        let e = stderr(&voxcast(&args));
+        assert!(e.contains(named), "{flags:?}: {e}");
+    }
     assert!(!out.exists(), "no image written on a failure");
 }

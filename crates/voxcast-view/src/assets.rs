@@ -6,7 +6,8 @@
 //! `viewer-clip.js` (the crop box and plane widgets) and `viewer-tf2d.js` (the 2D
 //! transfer-function editor), the last five inlined where `viewer.js` names them.
 //! The script only defines `mountViewer(root, host)`; the page mounts it on its document
-//! with the WebSocket host, the Jupyter widget on its own element with the kernel's comm.
+//! with the WebSocket host of `viewer-socket.js`, the Jupyter widget on its own element with
+//! the kernel's comm.
 
 const HTML: &str = include_str!("../assets/index.html");
 const CSS: &str = include_str!("../assets/viewer.css");
@@ -16,15 +17,15 @@ const SLICES_JS: &str = include_str!("../assets/viewer-slices.js");
 const LABELS_JS: &str = include_str!("../assets/viewer-labels.js");
 const CLIP_JS: &str = include_str!("../assets/viewer-clip.js");
 const TF2D_JS: &str = include_str!("../assets/viewer-tf2d.js");
+const SOCKET_JS: &str = include_str!("../assets/viewer-socket.js");
 
 /// The page as served: one HTML document holding its style and script.
 pub fn page() -> String {
     HTML.replace("/*VIEWER_CSS*/", CSS)
-        .replace("/*VIEWER_JS*/", &script())
+        .replace("/*VIEWER_JS*/", &format!("{}\n{SOCKET_JS}", script()))
 }
 
-/// The viewer's script, whole: defines `mountViewer(root, host)` and `socketHost()`, starts
-/// nothing.
+/// The viewer's script, whole: defines `mountViewer(root, host)`, starts nothing.
 pub fn script() -> String {
     JS.replace("/*VIEWER_TF_JS*/", TF_JS)
         .replace("/*VIEWER_SLICES_JS*/", SLICES_JS)

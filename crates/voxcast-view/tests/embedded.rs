@@ -80,9 +80,18 @@ fn bad_messages_get_an_error_reply_and_the_session_goes_on() {
     let mut state = view(&scene());
     state["render"]["step"] = json!(0.001);
     let e = reply(&s, json!({"type": "render", "id": 4, "view": state})).unwrap();
+    assert_eq!(e["type"], "error");
+    assert!(
+        e["message"].as_str().unwrap().contains("render.step"),
+        "{e}"
+    );
+    // A view the scene refuses (validated with the volume): the error names the request.
+    let mut state = view(&scene());
+    state["camera"]["up"] = json!([0.0, 0.0, 0.0]);
+    let e = reply(&s, json!({"type": "render", "id": 7, "view": state})).unwrap();
     assert_eq!(
         (e["type"].as_str(), e["id"].as_u64()),
-        (Some("error"), Some(4))
+        (Some("error"), Some(7))
     );
     let p = reply(&s, json!({"type": "probe", "id": 5, "point": [16, 16, 16]})).unwrap();
     assert_eq!(p["type"], "probe");
