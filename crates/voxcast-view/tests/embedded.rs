@@ -1,6 +1,7 @@
 //! The embedded session (the Jupyter widget's, without the web server): the hello, bad
 //! messages answered with errors, a render request's final frame byte for byte the CLI's
-//! PNG, slices, latest-wins cancellation, and a close that ends the worker and the queue.
+//! PNG with the camera it was placed with, slices, the joint histogram, latest-wins
+//! cancellation, and a close that ends the worker and the queue.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -138,6 +139,52 @@ fn slices_come_through_the_queue() {
     }
     planes.sort();
     assert_eq!(planes, ["axial", "coronal", "sagittal"]);
+}
+
+#[test]
+fn the_joint_histogram_comes_with_its_axes() {
+    let s = start();
+    assert!(reply(&s, json!({"type": "histogram2d", "id": 3})).is_none());
+    let end = Instant::now() + Duration::from_secs(30);
+    while Instant::now() < end {
+        if let Some(Outbound::Binary(b)) = s.next(Duration::from_millis(200)) {
+            let (h, png) = split_binary(&b).unwrap();
+            if h["type"] != "histogram2d" {
+                continue;
+            }
+            assert_eq!((h["id"].as_u64(), h["width"].as_u64()), (Some(3), Some(256)));
+            assert_eq!(h["height"], 128);
+            assert!(h["max_gradient"].as_f64().unwrap() > 0.0, "{h}");
+            let range = h["value_range"].as_array().unwrap();
+            assert!(range[0].as_f64() < range[1].as_f64(), "{h}");
+            assert!(h["min_spacing"].as_f64().unwrap() > 0.0);
+            assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+            return;
+        }
+    }
+    panic!("no histogram2d answer");
+}
+
+#[test]
+fn frames_carry_the_placed_camera() {
+    let s = start();
+    assert!(reply(&s, json!({"type": "render", "id": 8, "view": view(&scene())})).is_none());
+    let (h, _) = final_frame(&s, 8);
+    let volume = Arc::new(scene().load_volume(&|_| unreachable!("synthetic")).unwrap());
+    let placed = Renderer::new(&scene(), volume, 1).unwrap().camera().clone();
+    let cam = &h["camera"];
+    for (key, want) in [
+        ("eye", placed.eye),
+        ("forward", placed.forward),
+        ("right", placed.right),
+        ("up", placed.up),
+    ] {
+        let got: Vec<f64> = serde_json::from_value(cam[key].clone()).unwrap();
+        assert!((0..3).all(|i| (got[i] - want[i]).abs() < 1e-12), "{key}: {got:?} vs {want}");
+    }
+    assert_eq!(cam["half_height"].as_f64(), Some(placed.half_height));
+    assert_eq!(cam["projection"], serde_json::to_value(placed.projection).unwrap());
+    assert_eq!((cam["width"].as_u64(), cam["height"].as_u64()), (Some(96), Some(96)));
 }
 
 #[test]
