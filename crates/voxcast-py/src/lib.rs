@@ -5,7 +5,9 @@
 //! released, and writes PNGs with the same encoder settings as the CLI. The Python-facing API
 //! (`Volume`, `TransferFunction`, `Camera`, `Scene`, …) lives in `python/voxcast/`.
 
+mod cli;
 mod renderer;
+mod zarr;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -120,7 +122,8 @@ pub(crate) struct NativeVolume {
 }
 
 impl NativeVolume {
-    fn owned(volume: Volume) -> NativeVolume {
+    /// Wraps an engine-owned volume.
+    pub(crate) fn owned(volume: Volume) -> NativeVolume {
         let data_ptr = voxcast::with_voxels!(volume.data(), |v| v.as_ptr() as usize);
         NativeVolume {
             volume: Arc::new(volume),
@@ -492,6 +495,8 @@ fn _voxcast(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(resolve_transfer_function, m)?)?;
     m.add_function(wrap_pyfunction!(encode_png, m)?)?;
     m.add_function(wrap_pyfunction!(write_png, m)?)?;
+    cli::register(m)?;
+    zarr::register(m)?;
     m.add("ENGINE_VERSION", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -50,3 +50,18 @@ def test_the_extension_is_stripped():
     names = elf_section_names(data)
     assert ".text" in names and ".dynsym" in names
     assert not [n for n in names if n.startswith(".debug") or n == ".symtab"], names
+
+
+def test_the_wheel_ships_the_command_and_the_napari_plugin():
+    with zipfile.ZipFile(WHEEL) as wheel:
+        names = wheel.namelist()
+        entry_points = next(n for n in names if n.endswith(".dist-info/entry_points.txt"))
+        text = wheel.read(entry_points).decode()
+    assert "voxcast/_cli.py" in names
+    assert "voxcast/napari/napari.yaml" in names and "voxcast/napari/_reader.py" in names
+    import configparser
+
+    groups = configparser.ConfigParser()
+    groups.read_string(text)
+    assert dict(groups["console_scripts"]) == {"voxcast": "voxcast._cli:main"}, text
+    assert dict(groups["napari.manifest"]) == {"voxcast": "voxcast.napari:napari.yaml"}, text

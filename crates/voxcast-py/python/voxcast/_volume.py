@@ -308,7 +308,8 @@ def load(path: PathLike, *, spacing: Optional[Any] = None, mmap: bool = True) ->
 
     ``.npy`` is read here with numpy (memory-mapped when ``mmap``: the engine then reads the
     file's pages directly, no copy). Every other format goes to the engine's file readers
-    (``voxcast-io``: NRRD, NIfTI, MetaImage, DICOM folders, VTK, TIFF stacks, MRC); a broken
+    (``voxcast-io``: NRRD, NIfTI, MetaImage, DICOM folders, VTK, TIFF stacks, MRC), and an
+    OME-Zarr / Zarr store gives its full-resolution level (``voxcast-zarr``); a broken
     file raises ``OSError`` naming the file and the fault. ``spacing`` (x, y, z) overrides the
     file's own (``.npy`` has none: 1, 1, 1).
     """
@@ -316,7 +317,14 @@ def load(path: PathLike, *, spacing: Optional[Any] = None, mmap: bool = True) ->
     if not p.exists():
         raise FileNotFoundError(errno.ENOENT, "no such file or directory", str(p))
     name = p.name.lower()
-    if name.endswith(".npy") and p.is_file():
+    if p.is_dir() and _native.is_zarr_store(str(p)):
+        # An OME-Zarr / Zarr store: its full-resolution level, as `voxcast render STORE` reads it
+        # (within three quarters of the RAM).
+        budget = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 4 * 3
+        volume = Volume._wrap(_native.NativeStore.open(str(p)).read_level(0, budget), None, False, None)
+        if spacing is not None:
+            volume = volume.with_spacing(spacing)
+    elif name.endswith(".npy") and p.is_file():
         try:
             array = np.load(p, mmap_mode="r" if mmap else None, allow_pickle=False)
         except ValueError as e:
