@@ -273,7 +273,7 @@ def test_widget_renders_a_layer_and_saves_the_same_png(viewer, tmp_path):
     # Refused without the 3D view, with a message saying so.
     viewer.dims.ndisplay = 2
     with pytest.raises(ValueError, match="3D view"):
-        widget.render()
+        widget.render_image()
 
 
 def test_screenshot_of_napari_with_the_voxcast_panel(make_napari_viewer, qtbot, tmp_path):

@@ -73,11 +73,11 @@ class LayerFrame:
         z, y, x = self.spacing_zyx
         return (x, y, z)
 
-    def point(self, world_zyx: Sequence[float]) -> np.ndarray:
+    def point(self, world_zyx: Any) -> np.ndarray:
         """A world point (napari, z y x) in the voxcast volume's frame (x, y, z)."""
         return _P @ self.rotation.T @ (np.asarray(world_zyx, dtype=float) - self.offset)
 
-    def vector(self, world_zyx: Sequence[float]) -> np.ndarray:
+    def vector(self, world_zyx: Any) -> np.ndarray:
         """A world direction (napari, z y x) in the voxcast volume's frame (x, y, z)."""
         return _P @ self.rotation.T @ np.asarray(world_zyx, dtype=float)
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -34,7 +34,7 @@ SUFFIXES = (
 )
 
 
-def napari_get_reader(path: Union[str, Sequence[str]]) -> Optional[Callable[[Any], List[LayerData]]]:
+def napari_get_reader(path: Any) -> Optional[Callable[[Any], List[LayerData]]]:
     """npe2 reader hook: :func:`read` for one path voxcast opens (a file with a known suffix, a
     Zarr store, a folder of DICOM files), else None so napari asks other readers."""
     if isinstance(path, (list, tuple)):
@@ -56,7 +56,7 @@ def _has_files(folder: Path) -> bool:
         return False
 
 
-def read(path: Union[str, Sequence[str]]) -> List[LayerData]:
+def read(path: Any) -> List[LayerData]:
     """The layer data for one path: a single image layer (multiscale for a store)."""
     if isinstance(path, (list, tuple)):
         path = path[0]
@@ -139,7 +139,9 @@ class StoreLevel:
         key = key + (slice(None),) * (3 - len(key))
         if len(key) != 3:
             raise IndexError(f"too many indices for a 3-D array: {key!r}")
-        lo, hi, post = [], [], []
+        lo: List[int] = []
+        hi: List[int] = []
+        post: List[Any] = []
         for k, n in zip(key, self.shape):
             if isinstance(k, (int, np.integer)):
                 i = int(k) + n if k < 0 else int(k)

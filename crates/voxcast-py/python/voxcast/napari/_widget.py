@@ -59,7 +59,7 @@ class VoxcastWidget(QWidget):
     """voxcast's render of the current image layer at napari's 3D camera."""
 
     def __init__(self, napari_viewer: Any, parent: Optional[QWidget] = None) -> None:
-        super().__init__(parent)
+        super().__init__(parent)  # type: ignore[arg-type]
         self.viewer = napari_viewer
         d = RenderSettings()
         self.layer_box = QComboBox()
@@ -155,7 +155,7 @@ class VoxcastWidget(QWidget):
                 return layer
         raise ValueError("no 3-D image layer to render: open a volume first")
 
-    def render(self) -> Image:
+    def render_image(self) -> Image:
         """voxcast's image of the chosen layer at napari's current camera (RGBA uint8)."""
         if self.viewer.dims.ndisplay != 3:
             raise ValueError("napari shows 2D: switch to the 3D view (the voxcast render follows its 3D camera)")
@@ -178,7 +178,7 @@ class VoxcastWidget(QWidget):
         # Over the render's background, as napari's canvas shows a volume over its own.
         rgb = np.ascontiguousarray(composite_rgb8(image, self.settings().background))
         h, w = rgb.shape[:2]
-        qimage = QImage(rgb.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy()
+        qimage = QImage(rgb.tobytes(), w, h, 3 * w, QImage.Format.Format_RGB888).copy()
         # Never wider than the panel already is (a wider panel would shrink napari's canvas).
         width = min(320, max(120, self.width() - 24))
         self.preview.setPixmap(QPixmap.fromImage(qimage).scaledToWidth(width, Qt.TransformationMode.SmoothTransformation))
@@ -186,7 +186,7 @@ class VoxcastWidget(QWidget):
     def render_to_layer(self) -> Any:
         """Renders and adds the picture as an RGBA image layer ("voxcast: NAME")."""
         try:
-            image = self.render()
+            image = self.render_image()
         except (ValueError, OSError, RuntimeError) as e:
             self.status.setText(f"error: {e}")
             raise
@@ -208,7 +208,7 @@ class VoxcastWidget(QWidget):
     def save_png(self, path: Any) -> Path:
         """Renders and writes the picture to ``path`` (PNG, written atomically)."""
         try:
-            image = self.render()
+            image = self.render_image()
         except (ValueError, OSError, RuntimeError) as e:
             self.status.setText(f"error: {e}")
             raise
