@@ -6,9 +6,11 @@
 //! (`Volume`, `TransferFunction`, `Camera`, `Scene`, …) lives in `python/voxcast/`.
 
 mod classify;
+mod cli;
 mod preset_files;
 mod renderer;
 mod view;
+mod zarr;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -123,7 +125,8 @@ pub(crate) struct NativeVolume {
 }
 
 impl NativeVolume {
-    fn owned(volume: Volume) -> NativeVolume {
+    /// Wraps an engine-owned volume.
+    pub(crate) fn owned(volume: Volume) -> NativeVolume {
         let data_ptr = voxcast::with_voxels!(volume.data(), |v| v.as_ptr() as usize);
         NativeVolume {
             volume: Arc::new(volume),
@@ -499,6 +502,8 @@ fn _voxcast(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(encode_png, m)?)?;
     m.add_function(wrap_pyfunction!(write_png, m)?)?;
     view::register(m)?;
+    cli::register(m)?;
+    zarr::register(m)?;
     m.add("ENGINE_VERSION", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
