@@ -152,7 +152,10 @@ fn the_joint_histogram_comes_with_its_axes() {
             if h["type"] != "histogram2d" {
                 continue;
             }
-            assert_eq!((h["id"].as_u64(), h["width"].as_u64()), (Some(3), Some(256)));
+            assert_eq!(
+                (h["id"].as_u64(), h["width"].as_u64()),
+                (Some(3), Some(256))
+            );
             assert_eq!(h["height"], 128);
             assert!(h["max_gradient"].as_f64().unwrap() > 0.0, "{h}");
             let range = h["value_range"].as_array().unwrap();
@@ -168,7 +171,11 @@ fn the_joint_histogram_comes_with_its_axes() {
 #[test]
 fn frames_carry_the_placed_camera() {
     let s = start();
-    assert!(reply(&s, json!({"type": "render", "id": 8, "view": view(&scene())})).is_none());
+    assert!(reply(
+        &s,
+        json!({"type": "render", "id": 8, "view": view(&scene())})
+    )
+    .is_none());
     let (h, _) = final_frame(&s, 8);
     let volume = Arc::new(scene().load_volume(&|_| unreachable!("synthetic")).unwrap());
     let placed = Renderer::new(&scene(), volume, 1).unwrap().camera().clone();
@@ -180,11 +187,20 @@ fn frames_carry_the_placed_camera() {
         ("up", placed.up),
     ] {
         let got: Vec<f64> = serde_json::from_value(cam[key].clone()).unwrap();
-        assert!((0..3).all(|i| (got[i] - want[i]).abs() < 1e-12), "{key}: {got:?} vs {want}");
+        assert!(
+            (0..3).all(|i| (got[i] - want[i]).abs() < 1e-12),
+            "{key}: {got:?} vs {want}"
+        );
     }
     assert_eq!(cam["half_height"].as_f64(), Some(placed.half_height));
-    assert_eq!(cam["projection"], serde_json::to_value(placed.projection).unwrap());
-    assert_eq!((cam["width"].as_u64(), cam["height"].as_u64()), (Some(96), Some(96)));
+    assert_eq!(
+        cam["projection"],
+        serde_json::to_value(placed.projection).unwrap()
+    );
+    assert_eq!(
+        (cam["width"].as_u64(), cam["height"].as_u64()),
+        (Some(96), Some(96))
+    );
 }
 
 #[test]
