@@ -113,6 +113,12 @@ pub fn run(args: Args) -> Result<()> {
             j.max_gradient * g.voxel_length() / r.span()
         );
     }
+    // Channels 1.. of a multi-channel file: each one's range (the histogram is channel 0's).
+    let channels: Vec<_> = volume
+        .extra_channels()
+        .iter()
+        .map(|c| json!({"min": c.range().min, "max": c.range().max, "bytes": c.bytes()}))
+        .collect();
     if args.json {
         let doc = json!({
             "source": source,
@@ -130,6 +136,7 @@ pub fn run(args: Args) -> Result<()> {
             "histogram": hist,
             "histogram2d_max_gradient": joint.as_ref().map(|j| j.max_gradient),
             "bytes": volume.bytes(),
+            "channels": channels,
             "non_finite": volume.non_finite_count(),
             "warnings": warnings,
         });
@@ -149,14 +156,28 @@ pub fn run(args: Args) -> Result<()> {
     }
     println!("type:        {}", volume.data().voxel_type());
     println!("range:       {} .. {} (mean {mean:.6})", r.min, r.max);
+    if volume.channel_count() > 1 {
+        println!(
+            "channels:    {} (the range and histogram are channel 0's)",
+            volume.channel_count()
+        );
+        for (i, c) in volume.extra_channels().iter().enumerate() {
+            println!(
+                "  channel {}: {} .. {}",
+                i + 1,
+                c.range().min,
+                c.range().max
+            );
+        }
+    }
     if volume.non_finite_count() > 0 {
         println!("non-finite:  {} voxels", volume.non_finite_count());
     }
+    let bytes = volume.bytes() * volume.channel_count();
     println!(
-        "memory:      {} bytes ({:.1} MiB, {} per voxel)",
-        volume.bytes(),
-        volume.bytes() as f64 / (1 << 20) as f64,
-        volume.data().voxel_type().size()
+        "memory:      {bytes} bytes ({:.1} MiB, {} per voxel)",
+        bytes as f64 / (1 << 20) as f64,
+        volume.data().voxel_type().size() * volume.channel_count()
     );
     let peak = *hist.iter().max().unwrap_or(&1).max(&1);
     println!("histogram:");

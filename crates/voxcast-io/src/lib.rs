@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use voxcast::{Error, Result, Volume, VoxelType};
 
 mod buffer;
+mod channels;
 mod colour;
 mod decode;
 mod dicom;

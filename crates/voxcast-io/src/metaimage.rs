@@ -4,7 +4,8 @@
 //! `Rotation`/`Orientation`) are used as they are. `TransformMatrix` lists the direction of
 //! grid axis i first, then j, then k (each a world unit vector), as ITK writes it.
 //! `CompressedData = True` is zlib; `HeaderSize` skips bytes (−1: the data end the file).
-//! Multi-channel images (`ElementNumberOfChannels` > 1) are refused.
+//! Multi-channel images (`ElementNumberOfChannels` 2 to 4, interleaved per voxel) are read
+//! as channels (see `voxcast::channel`); more are refused.
 
 use std::path::{Path, PathBuf};
 
@@ -109,15 +110,13 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     }
     let mut dims = [1usize; 3];
     dims[..nd].copy_from_slice(&ds);
-    let count = decode::voxel_count(&dims, path, "DimSize")?;
-    if let Some(c) = get("ElementNumberOfChannels") {
-        if c.trim() != "1" {
-            return Err(Error::file(
-                path,
-                format!("ElementNumberOfChannels: {c}; voxcast renders scalar volumes"),
-            ));
-        }
-    }
+    // Channels are interleaved per voxel (ITK's vector images).
+    let channels = match get("ElementNumberOfChannels") {
+        None => 1,
+        Some(c) => geom::size(c, path, "ElementNumberOfChannels")?,
+    };
+    crate::channels::check_count(channels, path, "ElementNumberOfChannels")?;
+    let count = decode::voxel_count(&[dims[0], dims[1], dims[2], channels], path, "DimSize")?;
     let sc = scalar(need("ElementType")?, path)?;
     let fill = |k: &[&str], default: f64, n: usize| -> Result<Vec<f64>> {
         for key in k {
@@ -216,11 +215,9 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let modality = get("Modality")
         .map(|m| m.trim().trim_start_matches("MET_MOD_").to_ascii_uppercase())
         .filter(|m| !m.is_empty() && m != "UNKNOWN");
-    Ok(Loaded::plain(
-        crate::make_volume(grid, data, path)?,
-        oriented,
-        sc.name(),
-        warnings,
-    )
-    .with_modality(modality))
+    let volume = match channels {
+        1 => crate::make_volume(grid, data, path)?,
+        n => crate::channels::volume_of(grid, crate::channels::split(&data, n, 1), path)?,
+    };
+    Ok(Loaded::plain(volume, oriented, sc.name(), warnings).with_modality(modality))
 }

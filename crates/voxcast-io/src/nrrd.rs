@@ -4,7 +4,8 @@
 //! `space directions`, `space origin` (converted to LPS), `spacings` when there are no space
 //! directions, `byte skip` (including −1) and `line skip`. 2-D images load as one slice. A
 //! leading non-spatial axis (`kinds` vector/RGB-color/list…, or `none` in space directions)
-//! of size > 1 is refused: voxcast renders scalar volumes.
+//! of 2 to 4 components is read as channels (one volume per component, see
+//! `voxcast::channel`); more are refused.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -198,17 +199,20 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
             .is_some_and(|d| d.get(a).is_some_and(|v| v.is_none()));
         kind_ns || dir_ns
     };
+    let mut channels = 1;
     if dim >= 1 && non_spatial(0) {
-        if sizes[0] > 1 {
+        if sizes[0] > crate::channels::MAX_CHANNELS {
             return Err(Error::file(
                 path,
                 format!(
-                    "kinds/sizes: the first axis is non-spatial ({}) with {} components per voxel; voxcast renders scalar volumes — extract one component first",
+                    "kinds/sizes: the first axis is non-spatial ({}) with {} components per voxel; voxcast reads up to {} as channels — extract the ones wanted first",
                     kinds.first().map_or("none in space directions", |k| k.as_str()),
-                    sizes[0]
+                    sizes[0],
+                    crate::channels::MAX_CHANNELS
                 ),
             ));
         }
+        channels = sizes[0].max(1);
         axes.remove(0);
     }
     if axes.is_empty() || axes.len() > 3 {
@@ -409,7 +413,11 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
         mmap: opts.memory_map,
     };
     let data = decode::load_data(&p, &mut warnings)?;
-    let volume = crate::make_volume(grid, data, path)?;
+    let volume = match channels {
+        1 => crate::make_volume(grid, data, path)?,
+        // The component axis is the first, so it varies fastest.
+        n => crate::channels::volume_of(grid, crate::channels::split(&data, n, 1), path)?,
+    };
     Ok(Loaded::plain(volume, oriented, sc.name(), warnings))
 }
 

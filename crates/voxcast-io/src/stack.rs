@@ -90,6 +90,24 @@ impl Slices {
 
     /// The stacked volume, spacing and origin from the options.
     pub(crate) fn finish(self, path: &Path, opts: &ReadOptions, stored: Scalar) -> Result<Loaded> {
+        self.finish_channels(path, opts, stored, 1)
+    }
+
+    /// The stacked volume of `channels` channels whose slices alternate (channel fastest).
+    pub(crate) fn finish_channels(
+        self,
+        path: &Path,
+        opts: &ReadOptions,
+        stored: Scalar,
+        channels: usize,
+    ) -> Result<Loaded> {
+        let channels = channels.max(1);
+        if self.n % channels != 0 {
+            return Err(Error::file(
+                path,
+                format!("{} slices do not divide into {channels} channels", self.n),
+            ));
+        }
         let data = self.data.ok_or_else(|| Error::file(path, "no slices"))?;
         let mut warnings = self.notes;
         let data = data.finish(&mut warnings);
@@ -97,18 +115,20 @@ impl Slices {
             warnings.push("slices carry no spacing: 1 assumed (give the spacing to set it)".into());
         }
         let grid = crate::geom::plain_grid(
-            [self.w, self.h, self.n],
+            [self.w, self.h, self.n / channels],
             opts.spacing.unwrap_or([1.0; 3]),
             opts.origin.unwrap_or([0.0; 3]),
             path,
             "spacing",
         )?;
-        Ok(Loaded::plain(
-            crate::make_volume(grid, data, path)?,
-            false,
-            stored.name(),
-            warnings,
-        ))
+        let volume = match channels {
+            1 => crate::make_volume(grid, data, path)?,
+            n => {
+                let parts = crate::channels::split(&data, n, self.w * self.h);
+                crate::channels::volume_of(grid, parts, path)?
+            }
+        };
+        Ok(Loaded::plain(volume, false, stored.name(), warnings))
     }
 }
 

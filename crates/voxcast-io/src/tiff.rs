@@ -1,6 +1,10 @@
 //! Multi-page TIFF: page k is slice k (grey, 8/16/32/64-bit integer or 16/32/64-bit float;
 //! float16 becomes float32; 8/16-bit grey+alpha, RGB, RGBA as [`crate::colour`] says). No spacing is read from the file: it comes from
 //! [`ReadOptions::spacing`] (default 1); not oriented.
+//!
+//! An ImageJ hyperstack (`ImageDescription` with `channels=C`, pages in ImageJ's order:
+//! channel fastest, then slice, then frame) is read as C channels (see `voxcast::channel`);
+//! of a time series (`frames=T`) the first time point is read, with a warning.
 
 use std::path::Path;
 
@@ -31,8 +35,51 @@ fn buf(r: DecodingResult) -> (Buf, Scalar) {
     }
 }
 
+/// The layout an ImageJ hyperstack's `ImageDescription` gives: channels, slices, frames.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Hyperstack {
+    /// Channels (pages cycle through them fastest).
+    pub channels: usize,
+    /// Slices per channel and frame.
+    pub slices: usize,
+    /// Time points.
+    pub frames: usize,
+}
+
+impl Hyperstack {
+    /// The layout from an ImageJ description (`ImageJ=…\nchannels=2\nslices=30\n…`), or
+    /// `None` when it describes no channels (one channel, or not ImageJ's).
+    fn parse(description: &str) -> Option<Hyperstack> {
+        if !description.starts_with("ImageJ=") {
+            return None;
+        }
+        let field = |key: &str| {
+            description.lines().find_map(|l| {
+                let (k, v) = l.split_once('=')?;
+                (k.trim() == key).then(|| v.trim().parse::<usize>().ok())?
+            })
+        };
+        let channels = field("channels").unwrap_or(1);
+        (channels > 1).then(|| Hyperstack {
+            channels,
+            slices: field("slices").unwrap_or(1).max(1),
+            frames: field("frames").unwrap_or(1).max(1),
+        })
+    }
+}
+
 /// Decodes every page of a TIFF into `st`; returns the stored scalar type.
 pub(crate) fn pages(path: &Path, st: &mut Slices) -> Result<Scalar> {
+    pages_of(path, st, false).map(|(stored, _)| stored)
+}
+
+/// Decodes the pages of a TIFF into `st` — with `hyperstacks`, only the first frame's of
+/// an ImageJ hyperstack; returns the stored scalar type and the hyperstack layout, if any.
+fn pages_of(
+    path: &Path,
+    st: &mut Slices,
+    hyperstacks: bool,
+) -> Result<(Scalar, Option<Hyperstack>)> {
     let head = crate::decode::read_head(path, 256)?;
     if ![b"II*\0", b"MM\0*", b"II+\0", b"MM\0+"]
         .iter()
@@ -49,6 +96,26 @@ pub(crate) fn pages(path: &Path, st: &mut Slices) -> Result<Scalar> {
     let e = |e: tiff::TiffError| Error::file(path, format!("TIFF: {e}"));
     let mut d = Decoder::new(std::io::BufReader::new(f)).map_err(e)?;
     let mut stored = Scalar::U8;
+    let hyperstack = match hyperstacks {
+        false => None,
+        true => d
+            .get_tag_ascii_string(tiff::tags::Tag::ImageDescription)
+            .ok()
+            .and_then(|text| Hyperstack::parse(&text)),
+    };
+    let limit = match hyperstack {
+        Some(h) => {
+            crate::channels::check_count(h.channels, path, "ImageDescription channels")?;
+            if h.frames > 1 {
+                st.note(Some(format!(
+                    "ImageJ hyperstack of {} time points: the first is read",
+                    h.frames
+                )));
+            }
+            h.channels * h.slices
+        }
+        None => usize::MAX,
+    };
     for page in 0usize.. {
         let ct = d.colortype().map_err(e)?;
         let (channels, kind) = match ct {
@@ -91,17 +158,45 @@ pub(crate) fn pages(path: &Path, st: &mut Slices) -> Result<Scalar> {
         };
         stored = s;
         st.push(w as usize, h as usize, b, path)?;
-        if !d.more_images() {
+        if page + 1 >= limit || !d.more_images() {
             break;
         }
         d.next_image().map_err(e)?;
     }
-    Ok(stored)
+    Ok((stored, hyperstack))
 }
 
-/// Reads a (multi-page) TIFF as a volume.
+/// Reads a (multi-page) TIFF as a volume (of channels, for an ImageJ hyperstack).
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     let mut st = Slices::new();
-    let stored = pages(path, &mut st)?;
-    st.finish(path, opts, stored)
+    let (stored, hyperstack) = pages_of(path, &mut st, true)?;
+    match hyperstack {
+        None => st.finish(path, opts, stored),
+        Some(h) => st.finish_channels(path, opts, stored, h.channels),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Hyperstack;
+
+    #[test]
+    fn imagej_descriptions_give_the_hyperstack_layout() {
+        let d = "ImageJ=1.54f\nimages=120\nchannels=2\nslices=30\nframes=2\nhyperstack=true\nspacing=0.5\n";
+        let want = Hyperstack {
+            channels: 2,
+            slices: 30,
+            frames: 2,
+        };
+        assert_eq!(Hyperstack::parse(d), Some(want));
+        assert_eq!(
+            Hyperstack::parse("ImageJ=1.54f\nimages=30\nslices=30\n"),
+            None
+        );
+        assert_eq!(
+            Hyperstack::parse("channels=2\nslices=3"),
+            None,
+            "not ImageJ's"
+        );
+    }
 }

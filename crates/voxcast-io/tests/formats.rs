@@ -69,11 +69,28 @@ fn nrrd_detached_ras_and_vector_axis() {
     let g = f.volume.grid();
     assert!(close(g.origin, [-1.0, -2.0, 3.0]));
     assert_eq!(f.orientation(), "RAS, axial");
-    // a leading vector axis is refused with a message that says so
-    let h = "NRRD0004\ntype: float\ndimension: 4\nsizes: 3 4 3 2\nkinds: vector domain domain domain\nendian: little\nencoding: raw\n\n";
-    let p = save(&d, "v.nrrd", h.as_bytes());
+    // a leading vector axis of up to four components is read as channels, de-interleaved
+    let header = |c: usize| {
+        format!("NRRD0004\ntype: float\ndimension: 4\nsizes: {c} 4 3 2\nkinds: vector domain domain domain\nendian: little\nencoding: raw\n\n")
+    };
+    let mut bytes = header(3).into_bytes();
+    for i in 0..4 * 3 * 2 {
+        for c in 0..3 {
+            bytes.extend((100.0 * c as f32 + i as f32).to_le_bytes());
+        }
+    }
+    let f = read(&save(&d, "v.nrrd", &bytes), &ReadOptions::default()).unwrap();
+    assert_eq!(f.volume.channel_count(), 3);
+    assert_eq!(f.volume.grid().dims, [4, 3, 2]);
+    assert_eq!(f.volume.data().get_f32(5), 5.0);
+    assert_eq!(f.volume.extra_channels()[1].data().get_f32(5), 205.0);
+    // more are refused with a message that says so
+    let p = save(&d, "v5.nrrd", header(5).as_bytes());
     let e = read(&p, &ReadOptions::default()).unwrap_err().to_string();
-    assert!(e.contains("non-spatial") && e.contains("v.nrrd"), "{e}");
+    assert!(
+        e.contains("non-spatial") && e.contains("up to 4") && e.contains("v5.nrrd"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -362,6 +362,7 @@ fn synthetic_volume(py: Python<'_>, volume_spec_json: &str) -> PyResult<NativeVo
         image: ImageSpec::default(),
         render: RenderSpec::default(),
         labels: None,
+        channels: None,
         base_dir: None,
     };
     scene.validate().map_err(to_py)?;

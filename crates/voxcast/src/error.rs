@@ -63,6 +63,18 @@ impl Error {
         }
     }
 
+    /// The error with its key placed under `prefix` (`transfer_function.opacity` of
+    /// `channels[1]` becomes `channels[1].transfer_function.opacity`); others unchanged.
+    pub fn under(self, prefix: &str) -> Error {
+        match self {
+            Error::Invalid { key, message } => Error::Invalid {
+                key: format!("{prefix}.{key}"),
+                message,
+            },
+            other => other,
+        }
+    }
+
     /// An OS error on `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Error {
         Error::Io {

@@ -8,6 +8,7 @@
 pub mod accel;
 pub mod brick;
 pub mod camera;
+pub mod channel;
 pub mod clip;
 pub mod error;
 pub mod histogram;

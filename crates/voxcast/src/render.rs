@@ -103,6 +103,8 @@ pub struct Renderer {
     bricks: Option<bricked::Bricks>,
     /// The label map and its styles, when the scene draws one.
     labels: Option<crate::label::LabelState>,
+    /// The channels and their tables, for a multi-channel scene.
+    channels: Option<crate::channel::ChannelState>,
 }
 
 impl Renderer {
@@ -144,6 +146,7 @@ impl Renderer {
         let two_d = two_d_tables(scene, &volume, &tf);
         let camera = place_camera(scene, &volume)?;
         let labels = crate::label::LabelState::resolve(scene, &volume)?;
+        let channels = crate::channel::ChannelState::resolve(scene, &volume)?;
         let mut renderer = Renderer {
             volume,
             coefficients,
@@ -163,7 +166,9 @@ impl Renderer {
             pool,
             bricks: None,
             labels,
+            channels,
         };
+        renderer.build_channel_cells();
         renderer.skipping = renderer.build_skipping();
         if scene.render.acceleration.parc {
             renderer.parc = renderer
@@ -249,13 +254,16 @@ impl Renderer {
             _ => Visibility::Opacity(self.two_d.as_ref().map_or(&self.lut, |t| &t.1)),
         };
         let dims = self.volume.grid().dims;
-        let occupancy = self.pool.install(|| {
-            let occupancy = Occupancy::build(cells, visibility);
-            match &self.labels {
-                Some(l) => l.occupancy(occupancy),
-                None => occupancy,
-            }
-        });
+        let occupancy = match self.channel_occupancy(cells) {
+            Some(union) => union,
+            None => self.pool.install(|| {
+                let occupancy = Occupancy::build(cells, visibility);
+                match &self.labels {
+                    Some(l) => l.occupancy(occupancy),
+                    None => occupancy,
+                }
+            }),
+        };
         let occupancy = occupancy.with_cell_mask(dims);
         if r.acceleration.proximity {
             occupancy.with_distances()
@@ -336,6 +344,7 @@ impl Renderer {
         if let Some(l) = &mut self.labels {
             l.restep(self.scene.render.step);
         }
+        self.retable_channels();
         self.two_d = two_d_tables(&self.scene, &self.volume, &self.tf);
     }
 
@@ -399,6 +408,7 @@ impl Renderer {
         }
         if structural {
             self.rebuild_tables();
+            self.build_channel_cells();
             self.skipping = self.build_skipping();
             self.parc = match (&self.skipping, self.scene.render.acceleration.parc) {
                 (Some((_, o)), true) => Some(self.pool.install(|| ParcBoxes::build(o))),
@@ -423,6 +433,7 @@ impl Renderer {
     /// scene is one the packet integrator covers: see `Integrator::packets`.)
     pub fn packets_active(&self) -> bool {
         self.bricks.is_none()
+            && self.channels.is_none()
             && self.packets
             && !self.cut_faces()
             && with_field!(self, |field| self.integrator().packets(field))
@@ -458,6 +469,7 @@ impl Renderer {
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
             + self.gradient_opacity.as_ref().map_or(0, |_| 1024 * 4)
             + self.labels.as_ref().map_or(0, |l| l.table_bytes())
+            + self.channels.as_ref().map_or(0, |c| c.bytes())
             + self
                 .two_d
                 .as_ref()
@@ -560,6 +572,9 @@ impl Renderer {
         }
         let bounds = self.depth_bounds();
         let bounds = bounds.as_ref();
+        if let Some(state) = &self.channels {
+            return self.render_channels(state, bounds, progress, cancel);
+        }
         match &self.skipping {
             Some((_, occupancy)) if self.scene.render.acceleration.ess => {
                 let skip = SkipIntervals {
@@ -666,6 +681,7 @@ impl Renderer {
                 .labels
                 .as_ref()
                 .map(|l| l.rays((r.step / self.tf.unit_distance) as f32, grid.spacing)),
+            channels: self.channels.as_ref().map(|c| c.rays()),
             lossy: self.pyramid.as_ref().map(|(pyramid, class)| {
                 let a = &r.acceleration;
                 let on = |flag: bool, v: f64| if flag { v as f32 } else { 0.0 };
@@ -758,6 +774,7 @@ fn jitter(seed: u64, x: u32, y: u32) -> f32 {
 }
 
 mod bricked;
+mod channels;
 mod kernel;
 mod lod;
 mod rays;

@@ -240,6 +240,25 @@ impl VoxelData {
     pub fn get_f32(&self, i: usize) -> f32 {
         with_voxels!(self, |v| v[i].to_f32())
     }
+
+    /// The voxels as `&[T]` when `T` is the stored type.
+    pub fn typed<T: Voxel>(&self) -> Option<&[T]> {
+        fn cast<T: Voxel, U: Voxel>(x: &Voxels<U>) -> Option<&[T]> {
+            (x as &dyn std::any::Any)
+                .downcast_ref::<Voxels<T>>()
+                .map(Voxels::as_slice)
+        }
+        match self {
+            VoxelData::U8(x) => cast(x),
+            VoxelData::I8(x) => cast(x),
+            VoxelData::U16(x) => cast(x),
+            VoxelData::I16(x) => cast(x),
+            VoxelData::U32(x) => cast(x),
+            VoxelData::I32(x) => cast(x),
+            VoxelData::F32(x) => cast(x),
+            VoxelData::F64(x) => cast(x),
+        }
+    }
 }
 
 /// Geometry of a regular grid: grid points, spacing and the index → world map.
@@ -371,6 +390,9 @@ pub struct Volume {
     non_finite: usize,
     /// The label map on this grid, when the scene gives one (see [`crate::label`]).
     labels: Option<Arc<crate::label::LabelMap>>,
+    /// Channels 1.. of a multi-channel volume on this grid, of this voxel type (this volume's
+    /// own voxels are channel 0; see [`crate::channel`]).
+    channels: Vec<Arc<Volume>>,
 }
 
 impl fmt::Debug for Volume {
@@ -409,6 +431,7 @@ impl Volume {
             range,
             non_finite,
             labels: None,
+            channels: Vec::new(),
         })
     }
 
@@ -447,6 +470,7 @@ impl Volume {
             range,
             non_finite: 0,
             labels: None,
+            channels: Vec::new(),
         })
     }
 
@@ -475,6 +499,11 @@ impl Volume {
                 ),
             ));
         }
+        // The channels share the grid: they move with it.
+        self.channels = std::mem::take(&mut self.channels)
+            .into_iter()
+            .map(|c| Ok(Arc::new(Volume::clone(&c).with_geometry(grid)?)))
+            .collect::<Result<_>>()?;
         self.grid = grid;
         Ok(self)
     }
@@ -498,6 +527,63 @@ impl Volume {
     /// The label map on this grid, if any.
     pub fn labels(&self) -> Option<&Arc<crate::label::LabelMap>> {
         self.labels.as_ref()
+    }
+
+    /// The volume with `channels` as its channels 1.. (this one is channel 0): each on this
+    /// grid's points and of this voxel type, at most [`crate::channel::MAX_CHANNELS`] in all.
+    pub fn with_channels(mut self, channels: Vec<Arc<Volume>>) -> Result<Volume> {
+        let count = channels.len() + 1;
+        if count > crate::channel::MAX_CHANNELS {
+            return Err(Error::invalid(
+                "channels",
+                format!(
+                    "{count} channels; voxcast renders at most {}",
+                    crate::channel::MAX_CHANNELS
+                ),
+            ));
+        }
+        for (i, c) in channels.iter().enumerate() {
+            let at = format!("channels[{}]", i + 1);
+            if c.grid.dims != self.grid.dims {
+                return Err(Error::invalid(
+                    at,
+                    format!(
+                        "a {:?} grid, where channel 0's is {:?} (channels share one grid)",
+                        c.grid.dims, self.grid.dims
+                    ),
+                ));
+            }
+            let (a, b) = (c.data.voxel_type(), self.data.voxel_type());
+            if a != b {
+                return Err(Error::invalid(
+                    at,
+                    format!(
+                        "{a} voxels, where channel 0's are {b} (channels share one voxel type)"
+                    ),
+                ));
+            }
+            if !c.channels.is_empty() {
+                return Err(Error::invalid(at, "a channel cannot itself hold channels"));
+            }
+        }
+        self.channels = channels;
+        Ok(self)
+    }
+
+    /// How many channels the volume has (1 for a scalar volume).
+    pub fn channel_count(&self) -> usize {
+        1 + self.channels.len()
+    }
+
+    /// Channels 1.. (channel 0 is this volume's own voxels).
+    pub fn extra_channels(&self) -> &[Arc<Volume>] {
+        &self.channels
+    }
+
+    /// The volume without its channels 1.. (what a single-channel scene renders).
+    pub fn without_channels(mut self) -> Volume {
+        self.channels.clear();
+        self
     }
 
     /// The typed voxels.

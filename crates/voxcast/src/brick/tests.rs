@@ -53,6 +53,7 @@ fn scene(render: RenderSpec) -> Scene {
         },
         render,
         labels: None,
+        channels: None,
         base_dir: None,
     }
 }

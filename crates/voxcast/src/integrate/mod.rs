@@ -4,6 +4,7 @@
 //! [`IntervalIterator`] hands it, so skipping empty space moves no sample. Colours are
 //! opacity-weighted (premultiplied) RGBA throughout.
 
+mod channels;
 mod composite;
 mod isosurface;
 mod label;
@@ -163,6 +164,9 @@ pub struct Integrator<'a> {
     pub extremes: Option<&'a ExtremeBounds>,
     /// The label map and its styles, when the scene draws one (composite front to back).
     pub labels: Option<crate::label::LabelRays<'a>>,
+    /// The channels' tables, when the volume has several (composite front to back; the
+    /// fields come with each ray, see [`Integrator::composite_channels`]).
+    pub channels: Option<crate::channel::ChannelRays<'a>>,
 }
 
 /// A uniform number in [0, 1) from a ray's stream: splitmix64 of (seed, draw).

@@ -157,8 +157,12 @@ pub(crate) fn validate_scene(scene: &Scene) -> Result<()> {
 
 impl Scene {
     /// The transfer function the renderer uses: the scene's, except that a `labels`-mode
-    /// scene may leave `transfer_function` empty (the intensity is not drawn there).
+    /// scene may leave `transfer_function` empty (the intensity is not drawn there) and a
+    /// multi-channel scene uses its channel 0's.
     pub fn render_transfer_function(&self) -> Result<TransferFunction> {
+        if let Some(first) = self.channels.as_ref().and_then(|c| c.first()) {
+            return first.transfer_function.resolve_in(self.base_dir.as_deref());
+        }
         let labels_alone = self
             .labels
             .as_ref()

@@ -89,6 +89,12 @@ impl Renderer {
     /// 0 for `auto`, whose samples then come from the level each brick chooses).
     pub fn new_bricked(scene: &Scene, cache: Arc<BrickCache>, threads: usize) -> Result<Renderer> {
         scene.validate()?;
+        if scene.channels.is_some() {
+            return Err(Error::invalid(
+                "channels",
+                "multi-channel volumes render from memory, not from bricks",
+            ));
+        }
         if scene.labels.is_some() {
             return Err(Error::invalid(
                 "labels",
@@ -161,6 +167,7 @@ impl Renderer {
                 failure: Mutex::new(None),
             }),
             labels: None,
+            channels: None,
         })
     }
 

@@ -31,6 +31,7 @@ fn scene(source: &str, size: usize, tf: TransferFunctionSpec, px: u32) -> Scene 
         },
         render: RenderSpec::default(),
         labels: None,
+        channels: None,
         base_dir: None,
     }
 }

@@ -37,6 +37,7 @@ fn scene(
         },
         render,
         labels: None,
+        channels: None,
         base_dir: None,
     }
 }

@@ -41,11 +41,29 @@ impl Renderer {
         progress: Option<Progress>,
         cancel: Option<&AtomicBool>,
     ) -> Option<Frame> {
+        let integrator = self.integrator();
+        let packets = self.packets && integrator.packets(field) && !self.cut_faces();
+        let tracer = FieldTracer {
+            integrator,
+            field,
+            intervals,
+            packets,
+        };
+        self.render_tiles(&tracer, bounds, progress, cancel)
+    }
+
+    /// Renders a frame whose rays `tracer` integrates (see [`Renderer::render_with`] for
+    /// how the tiles are shared out and cancelled).
+    pub(super) fn render_tiles<T: TileTracer>(
+        &self,
+        tracer: &T,
+        bounds: Option<&DepthBounds>,
+        progress: Option<Progress>,
+        cancel: Option<&AtomicBool>,
+    ) -> Option<Frame> {
         let (w, h) = (self.camera.width, self.camera.height);
         let tiles_x = w.div_ceil(TILE);
         let tiles = (tiles_x * h.div_ceil(TILE)) as usize;
-        let integrator = self.integrator();
-        let packets = self.packets && integrator.packets(field) && !self.cut_faces();
         let rays = PixelRays::new(self);
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
@@ -89,28 +107,22 @@ impl Renderer {
                     }
                     Some(input)
                 };
-                let pixels = if packets {
-                    let clip = |ray: &IndexRay, span: Interval| intervals.bounds(ray, span);
-                    let rect = (x0, y0, x1, y1);
-                    packet_tile(&integrator, field, rect, (&input, &clip), &mut samples)
-                } else {
-                    let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
-                    for y in y0..y1 {
-                        for x in x0..x1 {
-                            let c = match input(x, y) {
-                                Some(input) => integrator.integrate(
-                                    field,
-                                    intervals,
-                                    &input,
-                                    &mut scratch,
-                                    &mut samples,
-                                ),
-                                None => Vec4::ZERO,
-                            };
-                            pixels.push(c);
+                let rect = (x0, y0, x1, y1);
+                let pixels = match tracer.packets(rect, &input, &mut samples) {
+                    Some(pixels) => pixels,
+                    None => {
+                        let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
+                        for y in y0..y1 {
+                            for x in x0..x1 {
+                                let c = match input(x, y) {
+                                    Some(input) => tracer.ray(&input, &mut scratch, &mut samples),
+                                    None => Vec4::ZERO,
+                                };
+                                pixels.push(c);
+                            }
                         }
+                        pixels
                     }
-                    pixels
                 };
                 {
                     // A poisoned band only means another tile's thread panicked, and that
@@ -138,6 +150,56 @@ impl Renderer {
             image,
             samples: total.into_inner(),
         })
+    }
+}
+
+/// How the rays of a frame are integrated: one at a time, or a tile's in packets.
+pub(super) trait TileTracer: Sync {
+    /// The pixels of the tile `rect` (row by row) traced in packets, rays from `input`; `None`
+    /// when this tracer takes rays one at a time.
+    fn packets<R: Fn(u32, u32) -> Option<RayInput>>(
+        &self,
+        rect: (u32, u32, u32, u32),
+        input: &R,
+        samples: &mut u64,
+    ) -> Option<Vec<Vec4>>;
+
+    /// One ray's opacity-weighted colour.
+    fn ray(&self, input: &RayInput, scratch: &mut Scratch, samples: &mut u64) -> Vec4;
+}
+
+/// Rays through one field, in packets where the integrator can take them.
+struct FieldTracer<'a, F, I> {
+    integrator: Integrator<'a>,
+    field: &'a F,
+    intervals: &'a I,
+    packets: bool,
+}
+
+impl<F: Field, I: IntervalIterator> TileTracer for FieldTracer<'_, F, I> {
+    fn packets<R: Fn(u32, u32) -> Option<RayInput>>(
+        &self,
+        rect: (u32, u32, u32, u32),
+        input: &R,
+        samples: &mut u64,
+    ) -> Option<Vec<Vec4>> {
+        if !self.packets {
+            return None;
+        }
+        let clip = |ray: &IndexRay, span: Interval| self.intervals.bounds(ray, span);
+        let (integrator, field) = (&self.integrator, self.field);
+        Some(packet_tile(
+            integrator,
+            field,
+            rect,
+            (input, &clip),
+            samples,
+        ))
+    }
+
+    fn ray(&self, input: &RayInput, scratch: &mut Scratch, samples: &mut u64) -> Vec4 {
+        self.integrator
+            .integrate(self.field, self.intervals, input, scratch, samples)
     }
 }
 

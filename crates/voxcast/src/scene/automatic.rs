@@ -9,6 +9,7 @@ use super::{
     CameraSpec, ImageSpec, PatientView, RenderSpec, Scene, ShadingSpec, TransferFunctionSpec,
     VolumeSpec,
 };
+use crate::channel::ChannelSpec;
 use crate::histogram::Histogram;
 use crate::transfer::automatic::{self, Choice};
 use crate::volume::Volume;
@@ -40,33 +41,23 @@ impl Scene {
         facts: &VolumeFacts,
         histogram: Option<&Histogram>,
     ) -> AutomaticScene {
-        let computed;
-        let histogram = match histogram {
-            Some(h) => h,
-            None => {
-                computed = Histogram::of(volume);
-                &computed
-            }
-        };
-        let chosen = automatic::choose(histogram, facts.modality.as_deref());
-        let mut notes = vec![format!("transfer function: {}", chosen.reason)];
-        let transfer_function = match chosen.choice {
-            Choice::Preset(name) => TransferFunctionSpec {
-                preset: Some(name.to_string()),
-                ..Default::default()
-            },
-            Choice::Function(tf) => TransferFunctionSpec {
-                preset: None,
-                space: Some(tf.space),
-                opacity: Some(tf.opacity),
-                color: Some(tf.color),
-                unit_distance: Some(tf.unit_distance),
-                gradient_opacity: None,
-                materials: None,
-                preset_file: None,
-                colormap: None,
-                two_d: None,
-            },
+        let mut notes = Vec::new();
+        let (transfer_function, channels) = if volume.channel_count() > 1 {
+            let (channels, note) = automatic_channels(volume);
+            notes.push(note);
+            (TransferFunctionSpec::default(), Some(channels))
+        } else {
+            let computed;
+            let histogram = match histogram {
+                Some(h) => h,
+                None => {
+                    computed = Histogram::of(volume);
+                    &computed
+                }
+            };
+            let chosen = automatic::choose(histogram, facts.modality.as_deref());
+            notes.push(format!("transfer function: {}", chosen.reason));
+            (spec_of(chosen.choice), None)
         };
         let camera = if facts.oriented {
             notes.push("camera: anterior view (the file's patient orientation)".into());
@@ -105,10 +96,66 @@ impl Scene {
             },
             render,
             labels: None,
+            channels,
             base_dir: None,
         };
         AutomaticScene { scene, notes }
     }
+}
+
+/// The colours channels get, in order: green and magenta first (told apart with any colour
+/// vision), then cyan and yellow.
+pub const CHANNEL_COLOURS: [(&str, [f64; 3]); 4] = [
+    ("green", [0.1, 1.0, 0.2]),
+    ("magenta", [1.0, 0.15, 0.9]),
+    ("cyan", [0.1, 0.85, 1.0]),
+    ("yellow", [1.0, 0.85, 0.1]),
+];
+
+/// A transfer function spec for an automatic choice.
+fn spec_of(choice: Choice) -> TransferFunctionSpec {
+    match choice {
+        Choice::Preset(name) => TransferFunctionSpec {
+            preset: Some(name.to_string()),
+            ..Default::default()
+        },
+        Choice::Function(tf) => TransferFunctionSpec {
+            space: Some(tf.space),
+            opacity: Some(tf.opacity),
+            color: Some(tf.color),
+            unit_distance: Some(tf.unit_distance),
+            ..Default::default()
+        },
+    }
+}
+
+/// Every channel of `volume` with an opacity ramp placed by its own histogram, in one colour
+/// of [`CHANNEL_COLOURS`] each; and the note saying so.
+fn automatic_channels(volume: &Volume) -> (Vec<ChannelSpec>, String) {
+    let mut channels = Vec::with_capacity(volume.channel_count());
+    let all = std::iter::once(volume).chain(volume.extra_channels().iter().map(|c| &**c));
+    for (i, channel) in all.enumerate() {
+        let (name, rgb) = CHANNEL_COLOURS[i % CHANNEL_COLOURS.len()];
+        let chosen = automatic::choose(&Histogram::of(channel), None);
+        let mut tf = spec_of(chosen.choice);
+        if tf.preset.is_none() {
+            tf.color = Some(vec![(0.0, rgb), (1.0, rgb)]);
+            tf.space = tf.space.or(Some(crate::transfer::TfSpace::Data));
+        }
+        channels.push(ChannelSpec {
+            name: Some(format!("channel {i} ({name})")),
+            ..ChannelSpec::new(tf)
+        });
+    }
+    let colours: Vec<&str> = (0..channels.len())
+        .map(|i| CHANNEL_COLOURS[i % CHANNEL_COLOURS.len()].0)
+        .collect();
+    let note = format!(
+        "channels: {} ({}), each an opacity ramp placed by its own histogram",
+        channels.len(),
+        colours.join(", ")
+    );
+    (channels, note)
 }
 
 #[cfg(test)]
@@ -178,5 +225,46 @@ mod tests {
             "{:?}",
             a.notes
         );
+    }
+
+    #[test]
+    fn a_multi_channel_file_gets_a_ramp_and_a_colour_per_channel() {
+        let grid = Grid::new([8, 8, 8], [1.0; 3], [0.0; 3]).unwrap();
+        let channel = |k: usize| {
+            let v: Vec<u8> = (0..512)
+                .map(|i| if i % (5 + k) == 0 { 200 } else { 10 })
+                .collect();
+            Volume::from_vec(grid, v).unwrap()
+        };
+        let extra = vec![
+            std::sync::Arc::new(channel(1)),
+            std::sync::Arc::new(channel(2)),
+        ];
+        let volume = channel(0).with_channels(extra).unwrap();
+        let a = Scene::automatic(
+            Path::new("cells.tif"),
+            &volume,
+            &VolumeFacts::default(),
+            None,
+        );
+        let channels = a.scene.channels.as_ref().expect("channels");
+        assert_eq!(channels.len(), 3);
+        assert_eq!(a.scene.transfer_function, TransferFunctionSpec::default());
+        for (c, (_, rgb)) in channels.iter().zip(CHANNEL_COLOURS) {
+            assert!(c.transfer_function.opacity.is_some());
+            assert_eq!(
+                c.transfer_function.color,
+                Some(vec![(0.0, rgb), (1.0, rgb)])
+            );
+        }
+        a.scene.validate().expect("a valid scene");
+        assert!(
+            a.notes[0].contains("channels: 3 (green, magenta, cyan)"),
+            "{:?}",
+            a.notes
+        );
+        // It survives the trip through JSON like any scene.
+        let back = Scene::from_json(&a.scene.to_json(), Path::new("x.json")).unwrap();
+        assert_eq!(back.channels, a.scene.channels);
     }
 }

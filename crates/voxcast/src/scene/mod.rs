@@ -47,6 +47,10 @@ pub struct Scene {
     /// A label map drawn with colours per label (see [`crate::label`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub labels: Option<crate::label::LabelsSpec>,
+    /// The channels of a multi-channel volume, each with its transfer function (see
+    /// [`crate::channel`]); the scene's `transfer_function` is then left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channels: Option<Vec<crate::channel::ChannelSpec>>,
     /// The directory relative file paths resolve against (the scene file's own).
     #[serde(skip)]
     pub base_dir: Option<PathBuf>,
@@ -575,6 +579,7 @@ impl Scene {
             },
             render: RenderSpec::default(),
             labels: None,
+            channels: None,
             base_dir: None,
         };
         s.render.shading = ShadingSpec {
@@ -635,7 +640,9 @@ impl Scene {
                 read_file(&path)?
             }
         };
-        // Against the file's own geometry, before the overrides (which the labels follow).
+        // Against the file's own geometry, before the overrides (which the channels and the
+        // labels follow).
+        let volume = self.attach_channels(volume, read_file)?;
         let volume = self.attach_labels(volume, read_file)?;
         if v.spacing.is_none() && v.origin.is_none() {
             return Ok(volume);

@@ -13,6 +13,7 @@ impl Scene {
     pub fn validate(&self) -> Result<()> {
         let r = &self.render;
         crate::label::validate_scene(self)?;
+        crate::channel::validate_scene(self)?;
         crate::transfer::two_d::validate_scene(self)?;
         if let Some(clip) = &r.clip {
             clip.validate()?;
