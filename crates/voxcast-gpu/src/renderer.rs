@@ -67,6 +67,11 @@ impl GpuRenderer {
     /// Resolves `scene` against `volume` (on the CPU, as the engine does) and uploads the
     /// volume, tables and occupancy to `ctx`'s device.
     pub fn new(ctx: Arc<GpuContext>, scene: &Scene, volume: Arc<Volume>) -> Result<GpuRenderer> {
+        if scene.channels.is_some() {
+            return Err(GpuError::Limit(
+                "multi-channel scenes render on the CPU path (render.backend cpu)".into(),
+            ));
+        }
         let cpu = Renderer::new(scene, volume, 0)?;
         let r = &cpu.scene().render;
         let grid = cpu.volume().grid();
