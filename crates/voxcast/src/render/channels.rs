@@ -140,6 +140,12 @@ impl ChannelState {
 }
 
 impl Renderer {
+    /// The channels and their resolved tables, for a multi-channel scene (what the GPU path
+    /// uploads).
+    pub fn channels(&self) -> Option<&ChannelState> {
+        self.channels.as_ref()
+    }
+
     /// Builds every channel's block bounds when the scene skips empty space (again after
     /// the filter changed: its footprint widens the bounds), or drops them.
     pub(super) fn build_channel_cells(&mut self) {
