@@ -118,6 +118,13 @@ pub fn run(args: Args) -> Result<()> {
         for w in &file.warnings {
             eprintln!("voxcast: warning: {}: {w}", args.input.display());
         }
+        if file.volume.channel_count() > 1 {
+            bail!(
+                "{}: {} channels; voxcast writes single-channel OME-Zarr stores: convert to .nrrd to keep the channels",
+                args.input.display(),
+                file.volume.channel_count()
+            );
+        }
         if !is_identity(&file.volume.grid().direction) {
             eprintln!(
                 "voxcast: warning: {}: OME-NGFF has no rotation: the grid axes are written as x, y, z and the direction is dropped",

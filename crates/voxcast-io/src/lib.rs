@@ -373,6 +373,14 @@ pub fn write(path: &Path, volume: &Volume, opts: &WriteOptions) -> Result<()> {
         .unwrap_or_default();
     if name.ends_with(".nrrd") {
         write_util::atomic(path, |w| nrrd::write(w, volume, opts.compress))
+    } else if volume.channel_count() > 1 {
+        Err(Error::file(
+            path,
+            format!(
+                "the volume has {} channels, which only .nrrd output keeps (as a vector axis): write .nrrd",
+                volume.channel_count()
+            ),
+        ))
     } else if name.ends_with(".nii.gz") {
         write_util::atomic(path, |w| nifti::write(w, volume, true))
     } else if name.ends_with(".nii") {

@@ -421,6 +421,21 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Loaded> {
     Ok(Loaded::plain(volume, oriented, sc.name(), warnings))
 }
 
+/// Every channel's little-endian voxels, interleaved per voxel (channel fastest).
+fn interleaved(v: &Volume) -> Vec<u8> {
+    let parts: Vec<_> = std::iter::once(le_bytes(v))
+        .chain(v.extra_channels().iter().map(|c| le_bytes(c)))
+        .collect();
+    let size = v.data().voxel_type().size();
+    let mut out = Vec::with_capacity(parts.iter().map(|p| p.len()).sum());
+    for i in (0..parts[0].len()).step_by(size) {
+        for p in &parts {
+            out.extend_from_slice(&p[i..i + size]);
+        }
+    }
+    out
+}
+
 fn type_name(t: VoxelType) -> &'static str {
     match t {
         VoxelType::U8 => "uint8",
@@ -437,19 +452,30 @@ fn type_name(t: VoxelType) -> &'static str {
 /// Writes an attached NRRD in LPS space, raw or gzip-compressed, little-endian.
 pub(crate) fn write(w: &mut dyn Write, v: &Volume, gzip: bool) -> Result<()> {
     let g = v.grid();
+    // Channels go on a leading vector axis (interleaved per voxel), as they are read.
+    let channels = v.channel_count();
+    let (dimension, size, direction, kind) = match channels {
+        1 => (3, String::new(), "", ""),
+        n => (4, format!("{n} "), "none ", "vector "),
+    };
     let mut h = String::from("NRRD0004\n# written by voxcast\n");
     h += &format!(
-        "type: {}\ndimension: 3\nspace: left-posterior-superior\n",
+        "type: {}\ndimension: {dimension}\nspace: left-posterior-superior\n",
         type_name(v.data().voxel_type())
     );
-    h += &format!("sizes: {} {} {}\n", g.dims[0], g.dims[1], g.dims[2]);
+    h += &format!("sizes: {size}{} {} {}\n", g.dims[0], g.dims[1], g.dims[2]);
     let vec = |a: usize| {
         let d = g.direction[a];
         let s = g.spacing[a];
         format!("({:?},{:?},{:?})", d[0] * s, d[1] * s, d[2] * s)
     };
-    h += &format!("space directions: {} {} {}\n", vec(0), vec(1), vec(2));
-    h += "kinds: domain domain domain\nendian: little\n";
+    h += &format!(
+        "space directions: {direction}{} {} {}\n",
+        vec(0),
+        vec(1),
+        vec(2)
+    );
+    h += &format!("kinds: {kind}domain domain domain\nendian: little\n");
     h += &format!("encoding: {}\n", if gzip { "gzip" } else { "raw" });
     h += &format!(
         "space origin: ({:?},{:?},{:?})\n",
@@ -460,7 +486,10 @@ pub(crate) fn write(w: &mut dyn Write, v: &Volume, gzip: bool) -> Result<()> {
     let pad = (64 - (h.len() + 3) % 64) % 64;
     h += &format!("#{}\n\n", " ".repeat(pad));
     w.write_all(h.as_bytes()).map_err(werr)?;
-    let bytes = le_bytes(v);
+    let bytes = match channels {
+        1 => le_bytes(v),
+        _ => std::borrow::Cow::Owned(interleaved(v)),
+    };
     if gzip {
         let mut z = flate2::write::GzEncoder::new(w, flate2::Compression::new(4));
         z.write_all(&bytes).map_err(werr)?;

@@ -210,6 +210,52 @@ impl NativeVolume {
         })
     }
 
+    /// This volume as channel 0 with `others` as channels 1.. (each on this grid, of this
+    /// type; every channel's storage shared, not copied).
+    fn with_channels(&self, others: Vec<PyRef<'_, NativeVolume>>) -> PyResult<NativeVolume> {
+        let channels = others.iter().map(|o| o.volume.clone()).collect();
+        let volume = (*self.volume)
+            .clone()
+            .without_channels()
+            .with_channels(channels)
+            .map_err(to_py)?;
+        Ok(NativeVolume {
+            volume: Arc::new(volume),
+            data_ptr: self.data_ptr,
+            is_view: self.is_view,
+        })
+    }
+
+    /// How many channels the volume has (1 for a scalar volume).
+    #[getter]
+    fn channel_count(&self) -> usize {
+        self.volume.channel_count()
+    }
+
+    /// Channel `index` as a single-channel volume (its storage shared).
+    fn channel(&self, index: usize) -> PyResult<NativeVolume> {
+        let volume = match index {
+            0 => Arc::new((*self.volume).clone().without_channels()),
+            i => self
+                .volume
+                .extra_channels()
+                .get(i - 1)
+                .cloned()
+                .ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "channel {i}: the volume has {} (counted from 0)",
+                        self.volume.channel_count()
+                    ))
+                })?,
+        };
+        let data_ptr = voxcast::with_voxels!(volume.data(), |v| v.as_ptr() as usize);
+        Ok(NativeVolume {
+            volume,
+            data_ptr,
+            is_view: self.is_view,
+        })
+    }
+
     /// `direction[a]`: the world (LPS) unit vector of grid axis a (i, j, k).
     #[getter]
     fn direction(&self) -> [[f64; 3]; 3] {
@@ -328,14 +374,58 @@ fn normalize_scene(text: &str) -> PyResult<String> {
 /// Reads a scene file as the CLI does; returns (normalized JSON, volume file path or None).
 #[pyfunction]
 fn load_scene(path: PathBuf) -> PyResult<(String, Option<PathBuf>)> {
-    let scene = Scene::load(&path).map_err(to_py)?;
+    let mut scene = Scene::load(&path).map_err(to_py)?;
+    absolute_channel_sources(&mut scene);
     Ok((scene.to_json(), scene.volume_path()))
+}
+
+/// Rewrites the channels' files as absolute paths: the JSON handed back has no base folder.
+fn absolute_channel_sources(scene: &mut Scene) {
+    let paths: Vec<_> = (0..scene.channels.as_ref().map_or(0, Vec::len))
+        .map(|i| scene.channel_path(i))
+        .collect();
+    if let Some(channels) = scene.channels.as_mut() {
+        for (c, p) in channels.iter_mut().zip(paths) {
+            let generator = c
+                .source
+                .as_deref()
+                .is_some_and(|s| voxcast::synthetic::Generator::from_name(s).is_some());
+            match p {
+                // A generator's name stays one (unless a file of that name is there).
+                Some(p) if !(generator && !p.exists()) => {
+                    c.source = Some(p.to_string_lossy().into_owned())
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// `volume` (as read from the scene's `volume.source`) arranged into the scene's channels,
+/// those with their own file read from it (`channels[i].source`, absolute).
+#[pyfunction]
+fn attach_channels(
+    py: Python<'_>,
+    scene_json: &str,
+    volume: PyRef<'_, NativeVolume>,
+) -> PyResult<NativeVolume> {
+    let scene = parse_scene(scene_json)?;
+    let volume = (*volume.volume).clone();
+    let volume = py
+        .detach(move || {
+            scene.attach_channels(volume, &|p: &Path| {
+                voxcast_io::read(p, &voxcast_io::ReadOptions::default()).map(|f| f.volume)
+            })
+        })
+        .map_err(to_py)?;
+    Ok(NativeVolume::owned(volume))
 }
 
 /// Parses scene JSON text whose relative paths resolve against `base` (a would-be file path).
 #[pyfunction]
 fn parse_scene_text(text: &str, base: PathBuf) -> PyResult<(String, Option<PathBuf>)> {
-    let scene = Scene::from_json(text, &base).map_err(to_py)?;
+    let mut scene = Scene::from_json(text, &base).map_err(to_py)?;
+    absolute_channel_sources(&mut scene);
     Ok((scene.to_json(), scene.volume_path()))
 }
 
@@ -494,6 +584,7 @@ fn _voxcast(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(normalize_scene, m)?)?;
     m.add_function(wrap_pyfunction!(check_camera, m)?)?;
     m.add_function(wrap_pyfunction!(load_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(attach_channels, m)?)?;
     m.add_function(wrap_pyfunction!(parse_scene_text, m)?)?;
     m.add_function(wrap_pyfunction!(synthetic_volume, m)?)?;
     m.add_function(wrap_pyfunction!(read_volume, m)?)?;

@@ -79,7 +79,7 @@
     const g = c.getContext("2d");
     g.clearRect(0, 0, c.width, c.height);
     // Histogram, log scale.
-    const counts = hello.histogram.counts;
+    const counts = tfHistogram().counts;
     const top = Math.log1p(Math.max(...counts));
     g.fillStyle = "#3a4050";
     const bw = (c.width - 2 * tfPad) / counts.length;

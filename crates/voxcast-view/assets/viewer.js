@@ -86,6 +86,7 @@ function mountViewer(root, host) {
     state = clone(host.initialView ? host.initialView(m.scene) : m.scene);
     start = clone(m.scene);
     baseTf = explicitTf(state.transfer_function);
+    buildChannels();
     const d = m.volume.dims;
     crosshair = d.map((n) => Math.floor(n / 2));
     sliceWindow = [m.volume.range[0], m.volume.range[1]];
@@ -100,7 +101,7 @@ function mountViewer(root, host) {
     requestRender(false);
   }
   function dataRange() {
-    return hello.volume.range;
+    return channelRange();
   }
   // TF positions ↔ editor x in [0, 1] over the data range.
   function toX(p) {
@@ -130,7 +131,8 @@ function mountViewer(root, host) {
     const tf = clone(baseTf);
     tf.opacity = tf.opacity.map(([p, a]) => [p + s, a]);
     tf.color = tf.color.map(([p, c]) => [p + s, c]);
-    state.transfer_function = tf;
+    setEditedTf(tf);
+    refreshChannelSwatch();
     drawTf();
     if (render) requestRender(moving);
   }
@@ -574,6 +576,7 @@ function mountViewer(root, host) {
   /*VIEWER_TF_JS*/
   /*VIEWER_SLICES_JS*/
   /*VIEWER_LABELS_JS*/
+  /*VIEWER_CHANNELS_JS*/
   /*VIEWER_CLIP_JS*/
   /*VIEWER_TF2D_JS*/
 
@@ -609,11 +612,12 @@ function mountViewer(root, host) {
     state.image = clone(view.image);
     $("view").width = state.image.width;
     $("view").height = state.image.height;
-    baseTf = explicitTf(view.transfer_function);
+    if (view.channels && state.channels) state.channels = clone(view.channels);
+    baseTf = explicitTf(channel === null ? view.transfer_function : state.channels[channel].transfer_function);
     shift = 0;
     $("shift").value = 0;
     $("shift-out").textContent = "0";
-    $("preset").value = view.transfer_function.preset || "";
+    $("preset").value = (channel === null ? view.transfer_function.preset : "") || "";
     for (const r of refreshers) r();
     showIso();
     applyTf(false);

@@ -1,10 +1,11 @@
 //! The page: `assets/index.html` with `assets/viewer.css` and the script inlined, all
 //! compiled into the binary (no files are read at run time, no Node.js is needed). The
-//! script is one closure kept in six files by concept: `viewer.js` (connection, state,
+//! script is one closure kept in seven files by concept: `viewer.js` (connection, state,
 //! frames, camera, controls), `viewer-tf.js` (the transfer-function editor),
 //! `viewer-slices.js` (slices and probe), `viewer-labels.js` (the label panel),
-//! `viewer-clip.js` (the crop box and plane widgets) and `viewer-tf2d.js` (the 2D
-//! transfer-function editor), the last five inlined where `viewer.js` names them.
+//! `viewer-channels.js` (the channel list), `viewer-clip.js` (the crop box and plane
+//! widgets) and `viewer-tf2d.js` (the 2D transfer-function editor), the last six inlined
+//! where `viewer.js` names them.
 //! The script only defines `mountViewer(root, host)`; the page mounts it on its document
 //! with the WebSocket host of `viewer-socket.js`, the Jupyter widget on its own element with
 //! the kernel's comm.
@@ -15,6 +16,7 @@ const JS: &str = include_str!("../assets/viewer.js");
 const TF_JS: &str = include_str!("../assets/viewer-tf.js");
 const SLICES_JS: &str = include_str!("../assets/viewer-slices.js");
 const LABELS_JS: &str = include_str!("../assets/viewer-labels.js");
+const CHANNELS_JS: &str = include_str!("../assets/viewer-channels.js");
 const CLIP_JS: &str = include_str!("../assets/viewer-clip.js");
 const TF2D_JS: &str = include_str!("../assets/viewer-tf2d.js");
 const SOCKET_JS: &str = include_str!("../assets/viewer-socket.js");
@@ -30,6 +32,7 @@ pub fn script() -> String {
     JS.replace("/*VIEWER_TF_JS*/", TF_JS)
         .replace("/*VIEWER_SLICES_JS*/", SLICES_JS)
         .replace("/*VIEWER_LABELS_JS*/", LABELS_JS)
+        .replace("/*VIEWER_CHANNELS_JS*/", CHANNELS_JS)
         .replace("/*VIEWER_CLIP_JS*/", CLIP_JS)
         .replace("/*VIEWER_TF2D_JS*/", TF2D_JS)
 }

@@ -133,6 +133,20 @@ impl Engine {
                 }
             }
         }
+        if scene.channels != current.channels {
+            if let Some(specs) = scene.channels.clone() {
+                match self {
+                    Engine::Cpu(r) => r.set_channels(specs)?,
+                    Engine::Gpu(r) => {
+                        // Until the GPU path restyles channels in place: a new renderer.
+                        let ctx = r.context().clone();
+                        let volume = r.cpu().volume().clone();
+                        **r = GpuRenderer::new(ctx, &scene, volume)?;
+                        return Ok(());
+                    }
+                }
+            }
+        }
         let size = |s: &Scene| (s.image.width, s.image.height);
         if scene.camera != current.camera || size(&scene) != size(&current) {
             let (w, h) = (scene.image.width, scene.image.height);

@@ -4,6 +4,7 @@
 //! probe. `voxcast view` starts it.
 
 pub mod assets;
+pub mod channels;
 mod conversation;
 mod embedded;
 pub mod engine;

@@ -58,6 +58,9 @@ pub struct ViewState {
     /// The labels' styles, when the viewer draws a label map (the file stays the server's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub labels: Option<voxcast::label::LabelsSpec>,
+    /// The channels' styles, when the volume has several (their files stay the server's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channels: Option<Vec<voxcast::channel::ChannelSpec>>,
 }
 
 /// A message from the page.
@@ -157,13 +160,18 @@ fn check_view(view: &ViewState, limits: &Limits) -> Result<(), String> {
             limits.min_step
         ));
     }
-    let tf = &view.transfer_function;
-    if tf.preset_file.is_some() || tf.colormap.is_some() {
-        return Err(
-            "transfer_function: the page sends points, not files (preset_file, colormap): \
-             give preset files to `voxcast view --preset-file`"
-                .into(),
-        );
+    check_tf(&view.transfer_function, "transfer_function", limits)?;
+    if let Some(channels) = &view.channels {
+        if channels.len() > voxcast::channel::MAX_CHANNELS {
+            return Err(format!("channels: {} entries", channels.len()));
+        }
+        for (i, c) in channels.iter().enumerate() {
+            check_tf(
+                &c.transfer_function,
+                &format!("channels[{i}].transfer_function"),
+                limits,
+            )?;
+        }
     }
     if view
         .labels
@@ -175,16 +183,24 @@ fn check_view(view: &ViewState, limits: &Limits) -> Result<(), String> {
             crate::labels::MAX_ENTRIES
         ));
     }
+    Ok(())
+}
+
+/// A page's transfer function `key`: points only (no files), within the point limit.
+fn check_tf(tf: &TransferFunctionSpec, key: &str, limits: &Limits) -> Result<(), String> {
+    if tf.preset_file.is_some() || tf.colormap.is_some() {
+        return Err(format!(
+            "{key}: the page sends points, not files (preset_file, colormap): \
+             give preset files to `voxcast view --preset-file`"
+        ));
+    }
     let counts = [
         tf.opacity.as_ref().map_or(0, Vec::len),
         tf.color.as_ref().map_or(0, Vec::len),
         tf.gradient_opacity.as_ref().map_or(0, Vec::len),
     ];
     if counts.iter().any(|&n| n > limits.max_tf_points) {
-        return Err(format!(
-            "transfer_function: more than {} points",
-            limits.max_tf_points
-        ));
+        return Err(format!("{key}: more than {} points", limits.max_tf_points));
     }
     Ok(())
 }

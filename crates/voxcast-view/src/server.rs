@@ -139,10 +139,19 @@ impl Shared {
         scene.render = view.render.clone();
         scene.render.backend = self.scene.render.backend;
         scene.labels = crate::labels::for_view(self.scene.labels.as_ref(), view.labels.as_ref())?;
+        scene.channels =
+            crate::channels::for_view(self.scene.channels.as_deref(), view.channels.as_deref())?;
         scene.validate().map_err(|e| e.to_string())?;
-        scene
-            .resolve_transfer_function()
-            .map_err(|e| e.to_string())?;
+        match &scene.channels {
+            None => scene.resolve_transfer_function().map(drop),
+            Some(channels) => channels.iter().enumerate().try_for_each(|(i, c)| {
+                c.transfer_function
+                    .resolve_in(scene.base_dir.as_deref())
+                    .map(drop)
+                    .map_err(|e| e.under(&format!("channels[{i}]")))
+            }),
+        }
+        .map_err(|e| e.to_string())?;
         Ok(scene)
     }
 
@@ -288,8 +297,10 @@ fn hello(scene: &Scene, volume: &Volume, limits: &Limits) -> serde_json::Value {
             "image": scene.image,
             "render": scene.render,
             "labels": scene.labels,
+            "channels": scene.channels,
         },
         "labels": crate::labels::hello(scene, volume),
+        "channels": crate::channels::hello(scene, volume),
         "volume": {
             "source": scene.volume.source,
             "dims": g.dims, "spacing": g.spacing, "origin": g.origin, "direction": g.direction,

@@ -452,7 +452,7 @@ impl Renderer {
 
     /// Bytes held beyond the volume, per structure (zero for those not built):
     /// `coefficients` (tricubic prefilter), `tables` (classification, pre-integration,
-    /// gradient opacity), `macrocells`, `occupancy`, `distances` (proximity clouds),
+    /// gradient opacity), `macrocells`, `channels` (the voxels of channels 1..), `occupancy`, `distances` (proximity clouds),
     /// `parc_boxes` (surface blocks) and `parc_buffers` (the two per-pixel depth buffers,
     /// allocated per frame), `pyramid` (mean/min/max levels) and `pyramid_class` (per-cell
     /// max α and RGBα range). The first five after `tables` and the PARC ones are the
@@ -469,7 +469,7 @@ impl Renderer {
             + self.preintegrated.as_ref().map_or(0, |_| 256 * 256 * 16)
             + self.gradient_opacity.as_ref().map_or(0, |_| 1024 * 4)
             + self.labels.as_ref().map_or(0, |l| l.table_bytes())
-            + self.channels.as_ref().map_or(0, |c| c.bytes())
+            + self.channels.as_ref().map_or(0, |c| c.table_bytes())
             + self
                 .two_d
                 .as_ref()
@@ -483,7 +483,13 @@ impl Renderer {
             ("tables", tables),
             (
                 "macrocells",
-                cells + self.extremes.as_ref().map_or(0, |e| e.0.bytes()),
+                cells
+                    + self.extremes.as_ref().map_or(0, |e| e.0.bytes())
+                    + self.channels.as_ref().map_or(0, |c| c.cell_bytes()),
+            ),
+            (
+                "channels",
+                self.channels.as_ref().map_or(0, |c| c.voxel_bytes()),
             ),
             (
                 "extreme_bounds",

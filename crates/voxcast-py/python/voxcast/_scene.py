@@ -18,6 +18,7 @@ from . import _voxcast as _native
 from ._progress import ProgressArg
 from ._camera import DEFAULTS, Camera
 from ._image import Image
+from ._channels import channels_section
 from ._transfer import TransferFunction
 from ._volume import Volume, _triple, load
 
@@ -161,10 +162,11 @@ class Scene:
         backend: Optional[str] = None,
         clip: Optional[Dict[str, Any]] = None,
         labels: Optional[Any] = None,
+        channels: Optional[Sequence[Any]] = None,
         **unknown: Any,
     ) -> None:
         if unknown:
-            known = ", ".join(IMAGE_KEYS + RENDER_KEYS + ("camera", "shading", "labels"))
+            known = ", ".join(IMAGE_KEYS + RENDER_KEYS + ("camera", "shading", "labels", "channels"))
             raise TypeError(f"Scene() got an unknown option '{next(iter(unknown))}' (scene options: {known})")
         given = dict(
             width=width, height=height, background=background, composite_background=composite_background,
@@ -177,11 +179,16 @@ class Scene:
         )
         options = {k: v for k, v in given.items() if v is not None}
         self._volume = volume if isinstance(volume, Volume) else Volume(volume)
-        auto_tf = transfer_function is None
+        channel_section = channels_section(channels)
+        auto_tf = transfer_function is None and channel_section is None
         mode = options.get("mode", "composite")
+        if channel_section is not None and transfer_function is None:
+            tf_section: Dict[str, Any] = {}
+        else:
+            tf_section = (default_transfer_function(mode) if auto_tf else _tf(transfer_function)).to_dict()
         d: Dict[str, Any] = {
             "volume": {"source": ARRAY_PLACEHOLDER},
-            "transfer_function": (default_transfer_function(mode) if auto_tf else _tf(transfer_function)).to_dict(),
+            "transfer_function": tf_section,
             "camera": _camera(camera).to_dict(),
             "image": {},
             "render": {},
@@ -191,6 +198,8 @@ class Scene:
         section, label_array = _labels_section(labels, self._volume)
         if section is not None:
             d["labels"] = section
+        if channel_section is not None:
+            d["channels"] = channel_section
         for k, v in options.items():
             if k in IMAGE_KEYS:
                 d["image"][k] = list(v) if k == "background" else v
@@ -267,6 +276,10 @@ class Scene:
                 volume = load(volume_path, spacing=spec.get("spacing"))
                 if "fetch" in spec:
                     volume._source = {k: spec[k] for k in ("source", "fetch", "spacing") if k in spec}
+            if d.get("channels") is not None:
+                # The scene's channels, from the volume file's own and their files (as the CLI).
+                native = _native.attach_channels(json.dumps(d), volume._native)
+                volume = Volume._wrap(native, None, False, volume._source)
         elif not isinstance(volume, Volume):
             volume = Volume(volume)
         self = cls.__new__(cls)
@@ -342,6 +355,28 @@ class Scene:
         self._cache = None
         self._notify()
 
+    @property
+    def channels(self) -> Optional[List[Dict[str, Any]]]:
+        """The scene's ``channels`` (a copy; ``None`` for a single-channel scene): per channel
+        of the volume, a dict of ``transfer_function`` (a dict), ``visible``, ``name``. Assign a
+        sequence with one entry per channel — TransferFunctions, preset names or such dicts."""
+        section = self._d.get("channels")
+        return None if section is None else json.loads(json.dumps(section))
+
+    @channels.setter
+    def channels(self, channels: Optional[Sequence[Any]]) -> None:
+        section = channels_section(channels)
+        d = json.loads(json.dumps(self._d))
+        if section is None:
+            d.pop("channels", None)
+        else:
+            d["channels"] = section
+            d["transfer_function"] = {}
+        self._d = _normalize(d)
+        self._auto_tf = False
+        self._cache = None
+        self._notify()
+
     def _native_volume(self) -> Any:
         """The volume handed to the engine: with the label array attached when there is one."""
         if self._label_array is None:
@@ -412,7 +447,7 @@ class Scene:
         new._auto_tf = self._auto_tf
         new._label_array = self._label_array
         for k, v in changes.items():
-            if k in ("volume", "transfer_function", "camera", "shading", "labels") or k in RENDER_KEYS or k in IMAGE_KEYS:
+            if k in ("volume", "transfer_function", "camera", "shading", "labels", "channels") or k in RENDER_KEYS or k in IMAGE_KEYS:
                 setattr(new, k, v)
             else:
                 raise TypeError(f"replace() got an unknown option '{k}'")
@@ -469,6 +504,17 @@ class Scene:
             )
         d = json.loads(json.dumps(self._d))
         d["volume"] = self._volume_section(json_dir, volume_file)
+        if volume_file is not None and d.get("channels"):
+            # Channels 1.. beside channel 0's file: name.c1.npy, name.c2.npy, …
+            target = Path(os.fspath(volume_file))
+            for i, entry in enumerate(d["channels"][1:], start=1):
+                name = target.with_name(f"{target.stem}.c{i}{target.suffix}")
+                where = name if name.is_absolute() or json_dir is None else json_dir / name
+                np.save(where, np.ascontiguousarray(self._volume.channel(i).to_numpy()), allow_pickle=False)
+                entry["source"] = os.fspath(name)
+                entry.pop("channel", None)
+            d["channels"][0].pop("source", None)
+            d["channels"][0].pop("channel", None)
         if self._label_array is not None:
             d["labels"]["source"] = ARRAY_PLACEHOLDER
         text = _native.normalize_scene(json.dumps(d))

@@ -112,6 +112,41 @@ class Volume:
         return self
 
     @classmethod
+    def from_channels(
+        cls, channels: Any, spacing: Any = (1.0, 1.0, 1.0), origin: Any = (0.0, 0.0, 0.0)
+    ) -> "Volume":
+        """A multi-channel volume (a fluorescence stack: one channel per stain), rendered with
+        one transfer function per channel (``Scene(volume, channels=[...])``).
+
+        ``channels``: a 4-D array indexed ``[c, z, y, x]`` or a sequence of 3-D arrays
+        ``[z, y, x]``, 1 to 4 channels of one shape and dtype. Each channel is wrapped as
+        :class:`Volume` wraps an array (C-contiguous ones, and the channels of a C-contiguous 4-D
+        array, without a copy).
+        """
+        a = channels if isinstance(channels, np.ndarray) else None
+        if a is not None and a.ndim == 4:
+            arrays = [a[i] for i in range(a.shape[0])]
+        elif a is not None:
+            raise ValueError(f"channels: expected a 4-D array indexed [c, z, y, x], got a {a.ndim}-D array of shape {a.shape}")
+        else:
+            arrays = [np.asarray(c) for c in channels]
+        if not 1 <= len(arrays) <= 4:
+            raise ValueError(f"channels: {len(arrays)} given; voxcast renders 1 to 4")
+        volumes = [cls(c, spacing, origin) for c in arrays]
+        native = volumes[0]._native.with_channels([v._native for v in volumes[1:]])
+        return cls._wrap(native, volumes[0]._array, all(v._is_view for v in volumes), None)
+
+    @property
+    def channel_count(self) -> int:
+        """How many channels the volume has (1 for a scalar volume)."""
+        return int(self._native.channel_count)
+
+    def channel(self, index: int) -> "Volume":
+        """Channel ``index`` (from 0) as a single-channel :class:`Volume`, its voxels shared."""
+        native = self._native.channel(int(index))
+        return Volume._wrap(native, self._array if index == 0 else None, self._is_view, None)
+
+    @classmethod
     def synthetic(
         cls,
         name: str = "marschner-lobb",
@@ -297,9 +332,10 @@ class Volume:
         else:
             kind = "engine-owned"
         src = f", source={self._source['source']!r}" if self._source else ""
+        channels = f", channels={self.channel_count}" if self.channel_count > 1 else ""
         return (
             f"voxcast.Volume(shape={self.shape} [z, y, x], dtype={self.dtype.name}, spacing={self.spacing}, "
-            f"origin={self.origin}, range={self.range}, {kind}{src})"
+            f"origin={self.origin}, range={self.range}{channels}, {kind}{src})"
         )
 
 

@@ -1,5 +1,6 @@
 //! Reading a scene's channels: the channels of `volume.source` itself (a 4D file with a
-//! channel axis), separate files (one per stain), or both. Every channel must lie on the
+//! channel axis), separate files (one per stain), or both — or, as for `volume.source`, a
+//! synthetic generator's name (made on the volume's grid points and voxel type). Every channel must lie on the
 //! volume's grid — the same grid points, spacing and origin within 0.1 % of a voxel —
 //! and hold its voxel type (channels are not resampled or converted).
 
@@ -9,6 +10,7 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::scene::Scene;
+use crate::synthetic::Generator;
 use crate::volume::Volume;
 
 impl Scene {
@@ -38,9 +40,20 @@ impl Scene {
         for (i, spec) in specs.iter().enumerate() {
             let key = format!("channels[{i}]");
             let j = spec.file_channel(i);
-            let channel = match self.channel_path(i) {
-                None => pick(&volume, j, &key, "volume.source")?,
-                Some(path) => {
+            let generator = spec
+                .source
+                .as_deref()
+                .and_then(Generator::from_name)
+                .filter(|_| self.channel_path(i).is_some_and(|p| !p.exists()));
+            let channel = match (self.channel_path(i), generator) {
+                (None, _) => pick(&volume, j, &key, "volume.source")?,
+                // A generator name, as volume.source may be: on the volume's grid points.
+                (Some(_), Some(g)) => {
+                    let made = g.generate(volume.grid().dims, volume.data().voxel_type())?;
+                    same_grid(&made, &volume, &format!("{key}.source"))?;
+                    made
+                }
+                (Some(path), None) => {
                     if !files.contains_key(&path) {
                         if !path.exists() {
                             return Err(Error::file(

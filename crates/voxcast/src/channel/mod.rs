@@ -73,19 +73,25 @@ impl ChannelState {
         }
     }
 
-    /// Bytes held beyond channel 0's voxels: the other channels' voxels and every table.
-    pub fn bytes(&self) -> usize {
-        let voxels: usize = self.volumes.iter().skip(1).map(|v| v.bytes()).sum();
-        let tables: usize = self
-            .classes
+    /// Bytes of channels 1..'s voxels (channel 0's are the renderer's volume).
+    pub fn voxel_bytes(&self) -> usize {
+        self.volumes.iter().skip(1).map(|v| v.bytes()).sum()
+    }
+
+    /// Bytes of the channels' tables (LUTs, gradient opacity).
+    pub fn table_bytes(&self) -> usize {
+        self.classes
             .iter()
             .map(|c| {
                 (c.lut.len() + c.display_lut.len()) * 16
                     + c.gradient_opacity.as_ref().map_or(0, |_| 1024 * 4)
             })
-            .sum();
-        let cells: usize = self.cells.iter().map(Macrocells::bytes).sum();
-        voxels + tables + cells
+            .sum()
+    }
+
+    /// Bytes of the channels' block bounds.
+    pub fn cell_bytes(&self) -> usize {
+        self.cells.iter().map(Macrocells::bytes).sum()
     }
 }
 

@@ -12,8 +12,9 @@ pub struct ChannelSpec {
     /// A name for legends and the viewer (the stain: `DAPI`, `GFP`, …).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
-    /// A file holding this channel on the volume's grid (relative to the scene file); absent,
-    /// the channel is one of `volume.source`'s own.
+    /// A file holding this channel on the volume's grid (relative to the scene file), or a
+    /// generator name (as `volume.source`); absent, the channel is one of `volume.source`'s
+    /// own.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub source: Option<String>,
     /// Which channel of its file, from 0. Default: this entry's position in `channels` when
