@@ -288,6 +288,94 @@ fn raw_with_options_and_offset() {
 }
 
 #[test]
+fn tiff_imagej_hyperstack_reads_its_channels_and_first_frame() {
+    // ImageJ's page order: channel fastest, then slice, then frame; 2 × 3 × 2 pages of 4×3.
+    let d = tmpdir("hyperstack");
+    let p = d.join("cells.tif");
+    let pixel = |c: usize, z: usize, t: usize, n: usize| (1000 * t + 100 * c + 10 * z + n) as u16;
+    {
+        let mut t = tiff::encoder::TiffEncoder::new(std::fs::File::create(&p).unwrap()).unwrap();
+        let mut first = true;
+        for frame in 0..2 {
+            for z in 0..3 {
+                for c in 0..2 {
+                    let page: Vec<u16> = (0..12).map(|n| pixel(c, z, frame, n)).collect();
+                    let mut image = t
+                        .new_image::<tiff::encoder::colortype::Gray16>(4, 3)
+                        .unwrap();
+                    if first {
+                        let text = "ImageJ=1.54f\nimages=12\nchannels=2\nslices=3\nframes=2\nhyperstack=true\n";
+                        image
+                            .encoder()
+                            .write_tag(tiff::tags::Tag::ImageDescription, text)
+                            .unwrap();
+                        first = false;
+                    }
+                    image.write_data(&page).unwrap();
+                }
+            }
+        }
+    }
+    let f = read(&p, &ReadOptions::default()).unwrap();
+    assert_eq!(f.volume.grid().dims, [4, 3, 3]);
+    assert_eq!(f.volume.channel_count(), 2);
+    let c1 = &f.volume.extra_channels()[0];
+    for z in 0..3 {
+        for n in 0..12 {
+            assert_eq!(
+                f.volume.data().get_f32(z * 12 + n),
+                pixel(0, z, 0, n) as f32
+            );
+            assert_eq!(c1.data().get_f32(z * 12 + n), pixel(1, z, 0, n) as f32);
+        }
+    }
+    assert!(
+        f.warnings
+            .iter()
+            .any(|w| w.contains("2 time points: the first is read")),
+        "{:?}",
+        f.warnings
+    );
+}
+
+#[test]
+fn multi_channel_nrrd_round_trips_and_other_outputs_refuse() {
+    let d = tmpdir("channels");
+    let grid = voxcast::Grid::new([4, 3, 2], [0.5, 1.0, 2.0], [1.0, 2.0, 3.0]).unwrap();
+    let channel = |k: u16| {
+        voxcast::Volume::from_vec(grid, (0..24).map(|i| i * 3 + k).collect::<Vec<u16>>()).unwrap()
+    };
+    let v = channel(0)
+        .with_channels(vec![
+            std::sync::Arc::new(channel(1)),
+            std::sync::Arc::new(channel(2)),
+        ])
+        .unwrap();
+    let out = d.join("three.nrrd");
+    voxcast_io::write(&out, &v, &Default::default()).unwrap();
+    let back = read(&out, &ReadOptions::default()).unwrap().volume;
+    assert_eq!(back.channel_count(), 3);
+    assert_eq!(back.grid().spacing, [0.5, 1.0, 2.0]);
+    for c in 0..3usize {
+        let got = if c == 0 {
+            &back
+        } else {
+            &*back.extra_channels()[c - 1]
+        };
+        let want = channel(c as u16);
+        assert!(
+            (0..24).all(|i| got.data().get_f32(i) == want.data().get_f32(i)),
+            "channel {c}"
+        );
+    }
+    for name in ["three.nii", "three.npy"] {
+        let err = voxcast_io::write(&d.join(name), &v, &Default::default()).unwrap_err();
+        assert!(err.to_string().contains("3 channels"), "{err}");
+        assert!(!d.join(name).exists());
+    }
+}
+
+#[test]
 fn tiff_multipage_and_png_folder() {
     let d = tmpdir("tiff");
     let p = d.join("stack.tif");

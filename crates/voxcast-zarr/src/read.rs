@@ -76,14 +76,23 @@ impl Level {
         for a in 0..3 {
             idx[self.spatial[a]] = c[a];
         }
+        if let Some(ch) = self.channel_axis {
+            idx[ch.axis] = ch.index / ch.chunk;
+        }
         idx
     }
 
-    /// The subset in array order of the box `[lo, hi)` (x, y, z); index 0 on other axes.
+    /// The subset in array order of the box `[lo, hi)` (x, y, z) within a chunk: the level's
+    /// channel on a channel axis, index 0 on other axes.
     pub(crate) fn array_subset(&self, lo: [u64; 3], hi: [u64; 3]) -> ArraySubset {
         let mut ranges = vec![0..1u64; self.ndim];
         for a in 0..3 {
             ranges[self.spatial[a]] = lo[a]..hi[a];
+        }
+        // Within the chunk (what the callers read a chunk's part with).
+        if let Some(ch) = self.channel_axis {
+            let at = ch.index % ch.chunk;
+            ranges[ch.axis] = at..at + 1;
         }
         ArraySubset::new_with_ranges(&ranges)
     }
@@ -219,8 +228,27 @@ impl Level {
         })
     }
 
-    /// The whole level as a volume, refusing levels over `budget` bytes (before reading).
+    /// The whole level as a volume (of channels, with a channel axis), refusing levels over
+    /// `budget` bytes (before reading).
     pub fn read_volume(&self, budget: u64) -> Result<Volume> {
+        let channels = self.channel_count();
+        if channels > 1 {
+            let share = budget / channels as u64;
+            let first = self.channel(0)?.read_channel(share)?;
+            let rest = (1..channels)
+                .map(|c| {
+                    self.channel(c)?
+                        .read_channel(share)
+                        .map(std::sync::Arc::new)
+                })
+                .collect::<Result<Vec<_>>>()?;
+            return first.with_channels(rest);
+        }
+        self.read_channel(budget)
+    }
+
+    /// The level's current channel alone as a volume, refused over `budget` bytes.
+    fn read_channel(&self, budget: u64) -> Result<Volume> {
         if self.bytes() > budget as u128 {
             return Err(err(
                 &self.store,

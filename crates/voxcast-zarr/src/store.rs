@@ -48,9 +48,52 @@ pub struct Level {
     pub(crate) spatial: [usize; 3],
     /// The array's number of dimensions (3 plus the fixed non-spatial axes).
     pub(crate) ndim: usize,
+    /// An OME-Zarr channel axis (`c`, type `channel`) of 2 to 4 entries, and the entry this
+    /// level reads (0 unless [`Level::channel`] picked another); `None`: index 0 of every
+    /// non-spatial axis.
+    pub(crate) channel_axis: Option<ChannelAxis>,
     /// The store's folder (for messages and chunk files).
     pub(crate) store: PathBuf,
     pub(crate) array: Arc<Array<FilesystemStore>>,
+}
+
+/// A level's channel axis: where it is in the array and which entry is read.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ChannelAxis {
+    /// The array axis.
+    pub axis: usize,
+    /// Entries along it (the channels).
+    pub count: u64,
+    /// The storage chunk along it.
+    pub chunk: u64,
+    /// The entry this level reads.
+    pub index: u64,
+}
+
+impl Level {
+    /// How many channels the level holds (1 without a channel axis).
+    pub fn channel_count(&self) -> usize {
+        self.channel_axis.map_or(1, |c| c.count as usize)
+    }
+
+    /// This level reading channel `index` (shares the array).
+    pub fn channel(&self, index: usize) -> Result<Level> {
+        let count = self.channel_count();
+        match self.channel_axis {
+            Some(c) if index < count => Ok(Level {
+                channel_axis: Some(ChannelAxis {
+                    index: index as u64,
+                    ..c
+                }),
+                ..self.clone()
+            }),
+            _ if index == 0 => Ok(self.clone()),
+            _ => Err(err(
+                &self.store,
+                format!("channel {index}: level '{}' has {count}", self.path),
+            )),
+        }
+    }
 }
 
 impl std::fmt::Debug for Level {
@@ -253,8 +296,27 @@ impl Store {
                     ),
                 ));
             }
+            // A channel axis of up to four entries is read as channels.
+            let channel_axis = ms
+                .axes
+                .iter()
+                .position(|a| a.kind.as_deref() == Some("channel") || a.name == "c")
+                .filter(|&a| (2..=voxcast::channel::MAX_CHANNELS as u64).contains(&info.shape[a]))
+                .map(|a| ChannelAxis {
+                    axis: a,
+                    count: info.shape[a],
+                    chunk: info.chunk[a].max(1),
+                    index: 0,
+                });
             if i == 0 {
                 for (a, axis) in ms.axes.iter().enumerate() {
+                    if channel_axis.is_some_and(|c| c.axis == a) {
+                        warnings.push(format!(
+                            "axis '{}' holds {} channels: read as channels in memory; from bricks (beyond memory) channel 0 alone is rendered",
+                            axis.name, info.shape[a]
+                        ));
+                        continue;
+                    }
                     if !spatial.contains(&a) && info.shape[a] > 1 {
                         warnings.push(format!(
                             "axis '{}' has {} entries: only index 0 is read",
@@ -265,7 +327,8 @@ impl Store {
             }
             let spacing = spatial.map(|a| d.scale[a]);
             let origin = spatial.map(|a| d.translation[a]);
-            let level = make_level(path, fs, &d.path, info, spatial, spacing, origin)?;
+            let mut level = make_level(path, fs, &d.path, info, spatial, spacing, origin)?;
+            level.channel_axis = channel_axis;
             if let Some(prev) = levels.last() {
                 check_agrees(path, i, prev, &level)?;
             }
@@ -416,6 +479,7 @@ pub(crate) fn make_level(
         codecs: info.codecs,
         spatial,
         ndim: info.shape.len(),
+        channel_axis: None,
         store: path.to_path_buf(),
         array: Arc::new(array),
     })

@@ -86,6 +86,65 @@ fn every_fixture_level_reads_as_numpy_wrote_it() {
     }
 }
 
+/// A Zarr v2 OME-Zarr store of `channels` × 2×3×4 (z, y, x) uint16 voxels, written by hand
+/// (uncompressed chunks of `chunk_c` channels): voxel (c, z, y, x) holds 100c + 12z + 4y + x.
+fn channel_store(dir: &Path, channels: u64, chunk_c: u64) -> PathBuf {
+    let root = dir.join(format!("c{channels}-chunk{chunk_c}.ome.zarr"));
+    std::fs::create_dir_all(root.join("0")).unwrap();
+    std::fs::write(root.join(".zgroup"), r#"{"zarr_format": 2}"#).unwrap();
+    let attrs = serde_json::json!({"multiscales": [{"version": "0.4",
+        "axes": [{"name": "c", "type": "channel"}, {"name": "z", "type": "space"},
+                 {"name": "y", "type": "space"}, {"name": "x", "type": "space"}],
+        "datasets": [{"path": "0", "coordinateTransformations": [{"type": "scale", "scale": [1.0, 2.0, 1.0, 0.5]}]}]}]});
+    std::fs::write(root.join(".zattrs"), attrs.to_string()).unwrap();
+    let array = serde_json::json!({"zarr_format": 2, "shape": [channels, 2, 3, 4],
+        "chunks": [chunk_c, 2, 3, 4], "dtype": "<u2", "compressor": null, "fill_value": 0,
+        "order": "C", "filters": null});
+    std::fs::write(root.join("0/.zarray"), array.to_string()).unwrap();
+    for first in (0..channels).step_by(chunk_c as usize) {
+        let mut bytes = Vec::new();
+        for c in first..first + chunk_c {
+            for i in 0..24u64 {
+                bytes.extend(((100 * c + i) as u16).to_le_bytes());
+            }
+        }
+        std::fs::write(root.join(format!("0/{}.0.0.0", first / chunk_c)), bytes).unwrap();
+    }
+    root
+}
+
+#[test]
+fn a_channel_axis_is_read_as_channels_in_memory() {
+    let d = tmpdir("channels");
+    for chunk_c in [1, 3] {
+        let path = channel_store(&d, 3, chunk_c);
+        let s = Store::open(&path).unwrap();
+        assert_eq!(s.levels[0].channel_count(), 3);
+        assert!(
+            s.warnings.iter().any(|w| w.contains("holds 3 channels")),
+            "{:?}",
+            s.warnings
+        );
+        let v = s.read_level(0, 1 << 30).unwrap();
+        assert_eq!(v.grid().dims, [4, 3, 2]);
+        assert_eq!(v.grid().spacing, [0.5, 1.0, 2.0]);
+        assert_eq!(v.channel_count(), 3);
+        for c in 0..3usize {
+            let ch = if c == 0 {
+                &v
+            } else {
+                &*v.extra_channels()[c - 1]
+            };
+            let got: Vec<f32> = (0..24).map(|i| ch.data().get_f32(i)).collect();
+            let want: Vec<f32> = (0..24).map(|i| (100 * c + i) as f32).collect();
+            assert_eq!(got, want, "chunks of {chunk_c} channels: channel {c}");
+        }
+        // The budget covers every channel.
+        let err = s.read_level(0, 100).unwrap_err().to_string();
+        assert!(err.contains("more than"), "{err}");
+    }
+}
+
 #[test]
 fn geometry_window_and_axes_come_from_the_metadata() {
     let s = Store::open(&fixture("ome04-v2-blosc.ome.zarr")).unwrap();

@@ -40,10 +40,11 @@ def channel_rows(page):
                     name: r.querySelector('.channel-edit').textContent}))""")
 
 
-def drawn_columns(png):
+def hues(png):
+    """How many pixels are clearly green (channel 0's colour) and clearly magenta (channel 1's)."""
     img = pixels(png).astype(int)
-    drawn = np.abs(img - img[0, 0]).max(axis=2) > 8
-    return np.nonzero(drawn.any(axis=0))[0], img.shape[1]
+    r, g = img[..., 0], img[..., 1]
+    return int(((g > r + 30) & (g > 40)).sum()), int(((r > g + 30) & (r > 40)).sum())
 
 
 def test_the_list_shows_each_channel_and_hiding_one_removes_it(browser, cells):
@@ -54,17 +55,14 @@ def test_the_list_shows_each_channel_and_hiding_one_removes_it(browser, cells):
     assert [r["channel"] for r in rows] == [0, 1] and all(r["visible"] for r in rows)
     assert page.evaluate("window.voxcast.editedChannel()") == 0
     both = final_png(page)
-    cols, width = drawn_columns(both)
-    assert cols.min() < width * 0.4 and cols.max() > width * 0.6, "both balls drawn"
+    green, magenta = hues(both)
+    assert green > 20 and magenta > 20, (green, magenta)
     last = page.evaluate("window.voxcast.lastFinal.id")
-    # The camera looks along the grid's y axis from its default orbit; hide channel 1 and
-    # the drawn region shrinks to one ball.
     page.locator('.channel-row[data-channel="1"] .channel-visible').uncheck()
-    last = wait_final(page, last)
+    wait_final(page, last)
     one = final_png(page)
-    assert one != both
-    cols1, _ = drawn_columns(one)
-    assert cols1.size and (cols1.max() - cols1.min()) < (cols.max() - cols.min()) * 0.75, "one ball left"
+    green1, magenta1 = hues(one)
+    assert green1 > 20 and magenta1 == 0, (green1, magenta1)
     assert page.evaluate("window.voxcast.state().channels[1].visible") is False
     assert not page.evaluate("window.voxcast.errors"), "no server errors"
     page.close()
