@@ -8,6 +8,7 @@
 
 mod backend;
 mod bricks;
+mod channels;
 mod clip;
 mod context;
 mod error;

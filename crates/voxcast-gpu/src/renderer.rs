@@ -67,11 +67,6 @@ impl GpuRenderer {
     /// Resolves `scene` against `volume` (on the CPU, as the engine does) and uploads the
     /// volume, tables and occupancy to `ctx`'s device.
     pub fn new(ctx: Arc<GpuContext>, scene: &Scene, volume: Arc<Volume>) -> Result<GpuRenderer> {
-        if scene.channels.is_some() {
-            return Err(GpuError::Limit(
-                "multi-channel scenes render on the CPU path (render.backend cpu)".into(),
-            ));
-        }
         let cpu = Renderer::new(scene, volume, 0)?;
         let r = &cpu.scene().render;
         let grid = cpu.volume().grid();
@@ -86,6 +81,9 @@ impl GpuRenderer {
         } else {
             TexelFormat::for_data(cpu.volume().data(), ctx.norm16(), ctx.float_filterable())
         };
+        if let Some(state) = cpu.channels() {
+            texel = crate::channels::packed(texel, state.volumes.len())?;
+        }
         texel.filterable &= !ctx.manual_filtering;
         let device = &ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
@@ -225,6 +223,13 @@ impl GpuRenderer {
     pub fn set_labels(&mut self, spec: voxcast::label::LabelsSpec) -> Result<()> {
         self.cpu.set_labels(spec)?;
         self.upload_classification("uploading the labels")
+    }
+
+    /// Restyles the channels (transfer functions, visibility): the engine rebuilds their
+    /// tables and the occupancy, and only those are uploaded again (the voxels stay).
+    pub fn set_channels(&mut self, specs: Vec<voxcast::channel::ChannelSpec>) -> Result<()> {
+        self.cpu.set_channels(specs)?;
+        self.upload_classification("uploading the channels")
     }
 
     /// Uploads what the engine's classification made (tables, occupancy, the label table)
@@ -616,7 +621,10 @@ fn shader_config(cpu: &Renderer, plan: &BrickPlan, texel: TexelFormat) -> Shader
         },
         back_to_front: composite && r.compositing == Compositing::BackToFront,
         shading: integ.shader.is_some(),
-        gradient_opacity: composite && integ.gradient_opacity.is_some(),
+        gradient_opacity: composite
+            && cpu.channels().map_or(integ.gradient_opacity.is_some(), |s| {
+                crate::channels::gradient_opacity(s)
+            }),
         // Bricked isosurfaces walk every sample: a crossing's refinement then never reaches
         // back further than one step, which the bricks' overlap covers.
         skipping: r.acceleration.ess
@@ -630,6 +638,7 @@ fn shader_config(cpu: &Renderer, plan: &BrickPlan, texel: TexelFormat) -> Shader
         integral_shininess: shininess.fract() == 0.0 && (0.0..=256.0).contains(&shininess),
         bisection: r.refinement == Refinement::Bisection,
         two_d: composite && integ.two_d.is_some(),
+        channels: crate::channels::count(cpu),
     }
 }
 
@@ -655,6 +664,7 @@ fn table_entries(cpu: &Renderer) -> Vec<[f32; 4]> {
     t.extend(factors.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]));
     debug_assert_eq!(t.len(), crate::two_d::OFFSET);
     crate::two_d::append_entries(cpu, &mut t);
+    crate::channels::append_entries(cpu, &mut t);
     t
 }
 
@@ -712,6 +722,7 @@ fn upload_brick(
     let dims = cpu.volume().grid().dims;
     let slab = (UPLOAD_SLAB / (w * h * texel.bytes)).max(1);
     let mut bytes = Vec::with_capacity(slab.min(d) * w * h * texel.bytes);
+    let mut scratch = Vec::new();
     let mut z0 = 0;
     while z0 < d {
         let z1 = (z0 + slab).min(d);
@@ -720,9 +731,13 @@ fn upload_brick(
             for y in 0..h {
                 let (gz, gy, gx) = (brick.origin[2] + z, brick.origin[1] + y, brick.origin[0]);
                 let start = gx + dims[0] * (gy + dims[1] * gz);
-                match cpu.coefficients() {
-                    Some(c) => encode_f32(&c[start..start + w], &mut bytes),
-                    None => encode_row(cpu.volume().data(), start..start + w, texel, &mut bytes),
+                let run = start..start + w;
+                match (cpu.coefficients(), cpu.channels()) {
+                    (Some(c), _) => encode_f32(&c[run], &mut bytes),
+                    (None, Some(state)) => {
+                        crate::channels::encode_row(state, run, texel, &mut scratch, &mut bytes)
+                    }
+                    (None, None) => encode_row(cpu.volume().data(), run, texel, &mut bytes),
                 }
             }
         }

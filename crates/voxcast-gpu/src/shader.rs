@@ -32,6 +32,8 @@ pub(crate) struct ShaderConfig {
     pub label_nearest: bool,
     /// A 2D transfer function classifies composite samples (two_d.wgsl).
     pub two_d: bool,
+    /// Channels of a multi-channel volume, one per texel component (channels.wgsl); 0 none.
+    pub channels: u32,
 }
 
 /// Parameters, bindings, reconstruction, classification and shading.
@@ -42,6 +44,8 @@ const RAYCAST: &str = include_str!("shaders/raycast.wgsl");
 const LABELS: &str = include_str!("shaders/labels.wgsl");
 /// Classification by a 2D transfer function.
 const TWO_D: &str = include_str!("shaders/two_d.wgsl");
+/// Multi-channel volumes: every channel classified, shaded and mixed per sample.
+const CHANNELS: &str = include_str!("shaders/channels.wgsl");
 
 impl ShaderConfig {
     /// The full WGSL source.
@@ -54,6 +58,7 @@ impl ShaderConfig {
         u("FILTER", self.filter);
         u("CLASSIFICATION", self.classification);
         u("LABELS", self.labels);
+        u("CHANNELS", self.channels);
         let flags = [
             ("HW_FILTER", self.hw_filter),
             ("BACK_TO_FRONT", self.back_to_front),
@@ -77,6 +82,7 @@ impl ShaderConfig {
         s.push_str(LABELS);
         s.push_str(RAYCAST);
         s.push_str(TWO_D);
+        s.push_str(CHANNELS);
         s
     }
 }
@@ -84,6 +90,50 @@ impl ShaderConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn validate(c: &ShaderConfig) {
+        let module = naga::front::wgsl::parse_str(&c.source())
+            .unwrap_or_else(|e| panic!("{c:?}: {}", e.emit_to_string(&c.source())));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{c:?}: {e:?}"));
+    }
+
+    /// The multi-channel specializations: composite, post-classified, front to back (the
+    /// only ones a multi-channel scene validates to), every filter and option.
+    #[test]
+    fn every_channel_specialization_validates() {
+        for channels in 1..=4 {
+            for filter in 0..4 {
+                for bits in 0..64u32 {
+                    validate(&ShaderConfig {
+                        mode: 0,
+                        filter,
+                        hw_filter: bits & 1 != 0,
+                        classification: 0,
+                        back_to_front: false,
+                        shading: bits & 2 != 0,
+                        gradient_opacity: bits & 4 != 0,
+                        skipping: bits & 8 != 0,
+                        roulette: bits & 16 != 0,
+                        jitter: bits & 1 != 0,
+                        bricked: bits & 32 != 0,
+                        orthographic: bits & 8 != 0,
+                        directional: bits & 16 != 0,
+                        integral_shininess: bits & 32 != 0,
+                        bisection: false,
+                        labels: 0,
+                        label_nearest: false,
+                        two_d: false,
+                        channels,
+                    });
+                }
+            }
+        }
+    }
 
     /// Every specialization the renderer can ask for parses and validates (naga), so no
     /// scene meets a shader compile error at run time.
@@ -114,15 +164,9 @@ mod tests {
                             labels: if mode == 0 { bits % 4 } else { 0 },
                             label_nearest: bits & 8 != 0,
                             two_d: bits & 8 != 0,
+                            channels: 0,
                         };
-                        let module = naga::front::wgsl::parse_str(&c.source())
-                            .unwrap_or_else(|e| panic!("{c:?}: {}", e.emit_to_string(&c.source())));
-                        naga::valid::Validator::new(
-                            naga::valid::ValidationFlags::all(),
-                            naga::valid::Capabilities::all(),
-                        )
-                        .validate(&module)
-                        .unwrap_or_else(|e| panic!("{c:?}: {e:?}"));
+                        validate(&c);
                         checked += 1;
                     }
                 }

@@ -187,6 +187,9 @@ fn uniform_draw(draw: u32) -> f32 {
 
 // The classified, shaded, step-corrected colour of the segment sampled at (t, len), p.
 fn segment(t: f32, len: f32, p: vec3f) -> vec4f {
+    if CHANNELS != 0u {
+        return channel_segment(t, len, p);
+    }
     if LABELS != 0u {
         return label_segment(t, len, p);
     }
