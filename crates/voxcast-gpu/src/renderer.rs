@@ -622,9 +622,11 @@ fn shader_config(cpu: &Renderer, plan: &BrickPlan, texel: TexelFormat) -> Shader
         back_to_front: composite && r.compositing == Compositing::BackToFront,
         shading: integ.shader.is_some(),
         gradient_opacity: composite
-            && cpu.channels().map_or(integ.gradient_opacity.is_some(), |s| {
-                crate::channels::gradient_opacity(s)
-            }),
+            && cpu
+                .channels()
+                .map_or(integ.gradient_opacity.is_some(), |s| {
+                    crate::channels::gradient_opacity(s)
+                }),
         // Bricked isosurfaces walk every sample: a crossing's refinement then never reaches
         // back further than one step, which the bricks' overlap covers.
         skipping: r.acceleration.ess

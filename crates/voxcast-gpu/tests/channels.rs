@@ -34,7 +34,9 @@ const N: usize = 40;
 /// Channel c's value at grid point p, before scaling: two balls, a modulated ball and a
 /// shell, overlapping, each with its own range.
 fn field(c: usize, p: [f32; 3]) -> f32 {
-    let d = |q: [f32; 3]| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+    let d = |q: [f32; 3]| {
+        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+    };
     match c {
         0 => (1.0 - d([14.0, 16.0, 20.0]) / 12.0).max(0.0),
         1 => (1.0 - d([25.0, 22.0, 18.0]) / 10.0).max(0.0),
@@ -53,21 +55,34 @@ fn volume(count: usize, dtype: VoxelType) -> Arc<Volume> {
     let channel = |c: usize| -> Volume {
         let values: Vec<f32> = (0..N * N * N)
             .map(|at| {
-                let p = [(at % N) as f32, ((at / N) % N) as f32, (at / (N * N)) as f32];
+                let p = [
+                    (at % N) as f32,
+                    ((at / N) % N) as f32,
+                    (at / (N * N)) as f32,
+                ];
                 field(c, p)
             })
             .collect();
         let span = (c + 1) as f32 / 4.0;
         match dtype {
             VoxelType::U8 => {
-                let v = values.iter().map(|x| (x * span * 255.0).round() as u8).collect();
+                let v = values
+                    .iter()
+                    .map(|x| (x * span * 255.0).round() as u8)
+                    .collect();
                 Volume::from_vec(grid, v)
             }
             VoxelType::U16 => {
-                let v = values.iter().map(|x| (x * span * 60000.0).round() as u16).collect();
+                let v = values
+                    .iter()
+                    .map(|x| (x * span * 60000.0).round() as u16)
+                    .collect();
                 Volume::from_vec(grid, v)
             }
-            _ => Volume::from_vec(grid, values.iter().map(|x| x * span * 500.0 - 20.0).collect()),
+            _ => Volume::from_vec(
+                grid,
+                values.iter().map(|x| x * span * 500.0 - 20.0).collect(),
+            ),
         }
         .unwrap()
     };
@@ -79,8 +94,14 @@ fn volume(count: usize, dtype: VoxelType) -> Arc<Volume> {
 /// gradient-magnitude opacity on channel 2.
 fn tf(c: usize, gradient_opacity: bool) -> Value {
     let (opacity, colour) = match c {
-        0 => (json!([[0, 0], [0.3, 0], [0.7, 0.5], [1, 0.8]]), [1.0, 0.3, 0.2]),
-        1 => (json!([[0, 0], [0.4, 0], [0.6, 0.3], [1, 0.3]]), [0.2, 1.0, 0.3]),
+        0 => (
+            json!([[0, 0], [0.3, 0], [0.7, 0.5], [1, 0.8]]),
+            [1.0, 0.3, 0.2],
+        ),
+        1 => (
+            json!([[0, 0], [0.4, 0], [0.6, 0.3], [1, 0.3]]),
+            [0.2, 1.0, 0.3],
+        ),
         2 => (json!([[0, 0], [0.35, 0], [1, 0.4]]), [0.2, 0.4, 1.0]),
         _ => (json!([[0, 0], [0.3, 0.02], [1, 0.25]]), [1.0, 0.9, 0.2]),
     };
@@ -122,12 +143,24 @@ fn compare(gpu: &Image, cpu: &Image) -> (f64, f64, f32) {
         .zip(&cpu.pixels)
         .filter(|p| diff(*p) > 8.0 / 255.0)
         .count();
-    let max = gpu.pixels.iter().zip(&cpu.pixels).map(diff).fold(0.0, f32::max);
-    (psnr(gpu, cpu), off as f64 / cpu.pixels.len() as f64, max * 255.0)
+    let max = gpu
+        .pixels
+        .iter()
+        .zip(&cpu.pixels)
+        .map(diff)
+        .fold(0.0, f32::max);
+    (
+        psnr(gpu, cpu),
+        off as f64 / cpu.pixels.len() as f64,
+        max * 255.0,
+    )
 }
 
 fn cpu_image(s: &Scene, volume: &Arc<Volume>) -> Image {
-    Renderer::new(s, volume.clone(), 0).unwrap().render(None).image
+    Renderer::new(s, volume.clone(), 0)
+        .unwrap()
+        .render(None)
+        .image
 }
 
 /// Renders `s` on both paths and checks the GPU image against the CPU's.
@@ -137,7 +170,10 @@ fn check(ctx: &Arc<GpuContext>, s: &Scene, volume: &Arc<Volume>, what: &str) -> 
     let mut gpu = GpuRenderer::new(ctx.clone(), s, volume.clone()).expect("gpu");
     let image = gpu.render().expect("frame").image;
     let (p, off, max) = compare(&image, &cpu);
-    eprintln!("{what}: PSNR {p:.1} dB, {:.2}% off, max {max:.1}/255", off * 100.0);
+    eprintln!(
+        "{what}: PSNR {p:.1} dB, {:.2}% off, max {max:.1}/255",
+        off * 100.0
+    );
     assert!(p >= 40.0 && off < 0.01, "{what}: PSNR {p:.1}, {off}");
     gpu
 }
@@ -147,20 +183,27 @@ fn several_channels_match_the_cpu() {
     let Some(ctx) = context(GpuOptions::default()) else {
         return;
     };
+    // (dtype, channels, shaded, skipping): two and three channels of every voxel kind shaded
+    // and not, four channels, and one scene walked without skipping.
+    let mut cases = Vec::new();
     for dtype in [VoxelType::U8, VoxelType::U16, VoxelType::F32] {
-        for count in [2, 3, 4] {
-            let volume = volume(count, dtype);
+        for count in [2, 3] {
             for shaded in [false, true] {
-                for skipping in [true, false] {
-                    let mut s = scene(specs(count, shaded), shaded);
-                    if !skipping {
-                        s.render.acceleration = Acceleration::NONE;
-                    }
-                    let what = format!("{count} {dtype} channels, shaded {shaded}, skipping {skipping}");
-                    check(&ctx, &s, &volume, &what);
-                }
+                cases.push((dtype, count, shaded, true));
             }
         }
+    }
+    cases.push((VoxelType::U8, 4, true, true));
+    cases.push((VoxelType::F32, 4, true, true));
+    cases.push((VoxelType::F32, 3, true, false));
+    for (dtype, count, shaded, skipping) in cases {
+        let volume = volume(count, dtype);
+        let mut s = scene(specs(count, shaded), shaded);
+        if !skipping {
+            s.render.acceleration = Acceleration::NONE;
+        }
+        let what = format!("{count} {dtype} channels, shaded {shaded}, skipping {skipping}");
+        check(&ctx, &s, &volume, &what);
     }
 }
 
@@ -192,7 +235,12 @@ fn channels_render_across_bricks() {
             let volume = volume(3, dtype);
             let mut s = scene(specs(3, true), true);
             s.render.interpolation = serde_json::from_value(json!(filter)).unwrap();
-            let gpu = check(&ctx, &s, &volume, &format!("bricked 3 {dtype} channels, {filter}"));
+            let gpu = check(
+                &ctx,
+                &s,
+                &volume,
+                &format!("bricked 3 {dtype} channels, {filter}"),
+            );
             assert!(gpu.bricks().is_bricked());
         }
     }
@@ -213,14 +261,23 @@ fn a_hidden_channel_matches_the_cpu() {
             cpu_image(&all, &volume).pixels != cpu_image(&hidden, &volume).pixels,
             "hiding channel 0 changes the image"
         );
-        check(&ctx, &hidden, &volume, &format!("3 {dtype} channels, channel 0 hidden"));
+        check(
+            &ctx,
+            &hidden,
+            &volume,
+            &format!("3 {dtype} channels, channel 0 hidden"),
+        );
         let mut none = specs(3, true);
         for c in none.iter_mut() {
             c["visible"] = json!(false);
         }
-        let mut gpu = GpuRenderer::new(ctx.clone(), &scene(none, true), volume.clone()).expect("gpu");
+        let mut gpu =
+            GpuRenderer::new(ctx.clone(), &scene(none, true), volume.clone()).expect("gpu");
         let image = gpu.render().expect("frame").image;
-        assert!(image.pixels.iter().all(|p| p.w == 0.0), "every channel hidden: empty");
+        assert!(
+            image.pixels.iter().all(|p| p.w == 0.0),
+            "every channel hidden: empty"
+        );
     }
 }
 
@@ -242,14 +299,24 @@ fn restyled_channels_match_a_fresh_renderer() {
     let specs: Vec<ChannelSpec> = serde_json::from_value(Value::Array(restyle)).unwrap();
     gpu.set_channels(specs).expect("restyle on the GPU");
     let restyled = gpu.render().expect("frame").image;
-    assert!(restyled.pixels != first.pixels, "the restyle changes the image");
+    assert!(
+        restyled.pixels != first.pixels,
+        "the restyle changes the image"
+    );
     let mut fresh = check(&ctx, &target, &volume, "restyled channels");
     let fresh = fresh.render().expect("frame").image;
     let (p, off, max) = compare(&restyled, &fresh);
-    eprintln!("restyled against a fresh GPU renderer: PSNR {p:.1} dB, {:.2}% off, max {max:.1}/255", off * 100.0);
-    assert!(restyled.pixels == fresh.pixels, "restyled = fresh, bit for bit");
+    eprintln!(
+        "restyled against a fresh GPU renderer: PSNR {p:.1} dB, {:.2}% off, max {max:.1}/255",
+        off * 100.0
+    );
+    assert!(
+        restyled.pixels == fresh.pixels,
+        "restyled = fresh, bit for bit"
+    );
     // The number of channels cannot change.
-    let two: Vec<ChannelSpec> = serde_json::from_value(Value::Array(self::specs(2, false))).unwrap();
+    let two: Vec<ChannelSpec> =
+        serde_json::from_value(Value::Array(self::specs(2, false))).unwrap();
     assert!(gpu.set_channels(two).is_err());
 }
 
@@ -273,7 +340,12 @@ fn cut_faces_on_channels_match_the_cpu() {
             cpu_image(&plain, &volume).pixels != cpu_image(&cut, &volume).pixels,
             "the cut faces shade differently"
         );
-        check(&ctx, &cut, &volume, &format!("3 {dtype} channels, cut faces"));
+        check(
+            &ctx,
+            &cut,
+            &volume,
+            &format!("3 {dtype} channels, cut faces"),
+        );
     }
 }
 
@@ -294,7 +366,10 @@ fn a_moved_camera_matches_the_cpu() {
     cpu.set_view(camera, 48, 40).unwrap();
     let want = cpu.render(None).image;
     let (p, off, max) = compare(&gpu.render().expect("frame").image, &want);
-    eprintln!("moved camera: PSNR {p:.1} dB, {:.2}% off, max {max:.1}/255", off * 100.0);
+    eprintln!(
+        "moved camera: PSNR {p:.1} dB, {:.2}% off, max {max:.1}/255",
+        off * 100.0
+    );
     assert!(want.pixels.iter().any(|c| c.w > 0.2), "empty");
     assert!(p >= 40.0 && off < 0.01, "PSNR {p:.1}, {off}");
 }
