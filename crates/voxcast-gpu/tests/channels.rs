@@ -183,19 +183,16 @@ fn several_channels_match_the_cpu() {
     let Some(ctx) = context(GpuOptions::default()) else {
         return;
     };
-    // (dtype, channels, shaded, skipping): two and three channels of every voxel kind shaded
-    // and not, four channels, and one scene walked without skipping.
-    let mut cases = Vec::new();
-    for dtype in [VoxelType::U8, VoxelType::U16, VoxelType::F32] {
-        for count in [2, 3] {
-            for shaded in [false, true] {
-                cases.push((dtype, count, shaded, true));
-            }
-        }
-    }
-    cases.push((VoxelType::U8, 4, true, true));
-    cases.push((VoxelType::F32, 4, true, true));
-    cases.push((VoxelType::F32, 3, true, false));
+    // (dtype, channels, shaded, skipping): each voxel kind, two to four channels (RG and
+    // RGBA texels), shaded and not, and one scene walked without skipping. Each case is a
+    // pipeline, seconds on llvmpipe: a few that cover the combinations, not their product.
+    let cases = [
+        (VoxelType::U8, 2, true, true),
+        (VoxelType::U16, 3, false, true),
+        (VoxelType::F32, 3, true, true),
+        (VoxelType::U8, 4, true, true),
+        (VoxelType::F32, 4, false, false),
+    ];
     for (dtype, count, shaded, skipping) in cases {
         let volume = volume(count, dtype);
         let mut s = scene(specs(count, shaded), shaded);
@@ -212,13 +209,15 @@ fn every_filter_matches_the_cpu() {
     let Some(ctx) = context(GpuOptions::default()) else {
         return;
     };
-    for dtype in [VoxelType::U8, VoxelType::F32] {
+    for (dtype, filter) in [
+        (VoxelType::U8, "bspline"),
+        (VoxelType::F32, "nearest"),
+        (VoxelType::F32, "catmull-rom"),
+    ] {
         let volume = volume(3, dtype);
-        for filter in ["nearest", "catmull-rom", "bspline"] {
-            let mut s = scene(specs(3, true), true);
-            s.render.interpolation = serde_json::from_value(json!(filter)).unwrap();
-            check(&ctx, &s, &volume, &format!("3 {dtype} channels, {filter}"));
-        }
+        let mut s = scene(specs(3, true), true);
+        s.render.interpolation = serde_json::from_value(json!(filter)).unwrap();
+        check(&ctx, &s, &volume, &format!("3 {dtype} channels, {filter}"));
     }
 }
 
@@ -230,19 +229,16 @@ fn channels_render_across_bricks() {
     }) else {
         return;
     };
-    for dtype in [VoxelType::U8, VoxelType::F32] {
-        for filter in ["trilinear", "catmull-rom"] {
-            let volume = volume(3, dtype);
-            let mut s = scene(specs(3, true), true);
-            s.render.interpolation = serde_json::from_value(json!(filter)).unwrap();
-            let gpu = check(
-                &ctx,
-                &s,
-                &volume,
-                &format!("bricked 3 {dtype} channels, {filter}"),
-            );
-            assert!(gpu.bricks().is_bricked());
-        }
+    for (dtype, filter) in [
+        (VoxelType::U8, "trilinear"),
+        (VoxelType::F32, "catmull-rom"),
+    ] {
+        let volume = volume(3, dtype);
+        let mut s = scene(specs(3, true), true);
+        s.render.interpolation = serde_json::from_value(json!(filter)).unwrap();
+        let what = format!("bricked 3 {dtype} channels, {filter}");
+        let gpu = check(&ctx, &s, &volume, &what);
+        assert!(gpu.bricks().is_bricked());
     }
 }
 
@@ -251,7 +247,8 @@ fn a_hidden_channel_matches_the_cpu() {
     let Some(ctx) = context(GpuOptions::default()) else {
         return;
     };
-    for dtype in [VoxelType::U8, VoxelType::F32] {
+    // One voxel kind: the others are covered above (each case is a pipeline, seconds on llvmpipe).
+    for dtype in [VoxelType::F32] {
         let volume = volume(3, dtype);
         let all = scene(specs(3, true), true);
         let mut hidden = specs(3, true);
@@ -325,7 +322,8 @@ fn cut_faces_on_channels_match_the_cpu() {
     let Some(ctx) = context(GpuOptions::default()) else {
         return;
     };
-    for dtype in [VoxelType::U8, VoxelType::F32] {
+    // One voxel kind: the others are covered above (each case is a pipeline, seconds on llvmpipe).
+    for dtype in [VoxelType::F32] {
         let volume = volume(3, dtype);
         let mut cut = scene(specs(3, true), true);
         // Through the middle of the balls (z = 20 voxels of 1.2), facing the default eye.

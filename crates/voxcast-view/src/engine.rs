@@ -137,13 +137,7 @@ impl Engine {
             if let Some(specs) = scene.channels.clone() {
                 match self {
                     Engine::Cpu(r) => r.set_channels(specs)?,
-                    Engine::Gpu(r) => {
-                        // Until the GPU path restyles channels in place: a new renderer.
-                        let ctx = r.context().clone();
-                        let volume = r.cpu().volume().clone();
-                        **r = GpuRenderer::new(ctx, &scene, volume)?;
-                        return Ok(());
-                    }
+                    Engine::Gpu(r) => r.set_channels(specs)?,
                 }
             }
         }
