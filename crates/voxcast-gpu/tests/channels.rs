@@ -248,7 +248,8 @@ fn a_hidden_channel_matches_the_cpu() {
         return;
     };
     // One voxel kind: the others are covered above (each case is a pipeline, seconds on llvmpipe).
-    for dtype in [VoxelType::F32] {
+    {
+        let dtype = VoxelType::F32;
         let volume = volume(3, dtype);
         let all = scene(specs(3, true), true);
         let mut hidden = specs(3, true);
@@ -323,7 +324,8 @@ fn cut_faces_on_channels_match_the_cpu() {
         return;
     };
     // One voxel kind: the others are covered above (each case is a pipeline, seconds on llvmpipe).
-    for dtype in [VoxelType::F32] {
+    {
+        let dtype = VoxelType::F32;
         let volume = volume(3, dtype);
         let mut cut = scene(specs(3, true), true);
         // Through the middle of the balls (z = 20 voxels of 1.2), facing the default eye.
