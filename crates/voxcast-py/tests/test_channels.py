@@ -49,11 +49,11 @@ def test_one_channel_renders_as_the_plain_scene_and_two_mix():
         voxcast.Volume.from_channels(stack), channels=[_tf([0.1, 1.0, 0.2]), _tf([1.0, 0.1, 0.9])], **OPTIONS
     )
     img = both.render(dtype="float32")
-    # The shell (magenta) surrounds the ball (green): the rim is magenta, and the mix is
-    # more opaque than the ball alone everywhere the ball shows.
+    # The shell (magenta) around the ball (green): magenta pixels appear, which the ball
+    # alone has none of, and the mix is more opaque.
     assert img[..., 3].sum() > plain[..., 3].sum()
-    rim = img[20, 5:9]
-    assert (rim[:, 0] > rim[:, 1]).any(), rim
+    magenta = lambda im: int(((im[..., 0] > im[..., 1] + 0.1) & (im[..., 3] > 0.05)).sum())
+    assert magenta(img) > 10 and magenta(plain) == 0, (magenta(img), magenta(plain))
     # Hiding the shell gives the ball alone, bit for bit.
     both.channels = [_tf([0.1, 1.0, 0.2]), {"transfer_function": _tf([1.0, 0.1, 0.9]), "visible": False}]
     assert np.array_equal(both.render(dtype="float32"), plain)
