@@ -42,6 +42,8 @@ def _scoped_css(css: str, scope: str = ".voxcast-viewer") -> str:
     """The page's stylesheet confined to the widget: each selector under ``scope``, and the
     page-wide ones (``:root``, ``body``) on ``scope`` itself, so the notebook keeps its look."""
     rules = []
+    # Comments would be taken for part of the next selector.
+    css = re.sub(r"/\*.*?\*/", "", css, flags=re.S)
     for m in re.finditer(r"([^{}]+)\{([^{}]*)\}", css):
         selectors = []
         for sel in m.group(1).split(","):
