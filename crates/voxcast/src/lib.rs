@@ -19,6 +19,7 @@ pub mod integrate;
 pub mod interval;
 pub mod label;
 pub mod material;
+pub mod portion;
 pub mod render;
 pub mod sample;
 pub mod scene;

@@ -105,11 +105,24 @@ pub struct Renderer {
     labels: Option<crate::label::LabelState>,
     /// The channels and their tables, for a multi-channel scene.
     channels: Option<crate::channel::ChannelState>,
+    /// The box of a larger volume this renderer draws, when it draws only part of one
+    /// (`render/portion.rs`).
+    portion: Option<crate::portion::Portion>,
 }
 
 impl Renderer {
     /// Resolves `scene` against `volume` on a pool of `threads` (0 = one per core).
     pub fn new(scene: &Scene, volume: Arc<Volume>, threads: usize) -> Result<Renderer> {
+        Renderer::build(scene, volume, None, threads)
+    }
+
+    /// [`Renderer::new`], for the whole volume or, with `portion`, for that part of it.
+    fn build(
+        scene: &Scene,
+        volume: Arc<Volume>,
+        portion: Option<crate::portion::Portion>,
+        threads: usize,
+    ) -> Result<Renderer> {
         scene.validate()?;
         let grid = volume.grid();
         if grid.dims.iter().any(|&n| n < 2) {
@@ -144,7 +157,7 @@ impl Renderer {
         let tf = scene.render_transfer_function()?;
         let (lut, display_lut, preintegrated, gradient_opacity) = tables(scene, &volume, &tf);
         let two_d = two_d_tables(scene, &volume, &tf);
-        let camera = place_camera(scene, &volume)?;
+        let camera = place_camera(scene, portion.as_ref().map_or(&volume, |p| p.whole()))?;
         let labels = crate::label::LabelState::resolve(scene, &volume)?;
         let channels = crate::channel::ChannelState::resolve(scene, &volume)?;
         let mut renderer = Renderer {
@@ -167,6 +180,7 @@ impl Renderer {
             bricks: None,
             labels,
             channels,
+            portion,
         };
         renderer.build_channel_cells();
         renderer.skipping = renderer.build_skipping();
@@ -288,6 +302,12 @@ impl Renderer {
         &self.volume
     }
 
+    /// The volume the camera is placed around and the rays enter: the whole one, also for a
+    /// renderer of a portion of it.
+    pub(crate) fn camera_volume(&self) -> &Volume {
+        self.portion.as_ref().map_or(&self.volume, |p| p.whole())
+    }
+
     /// The resolved transfer function.
     pub fn transfer_function(&self) -> &TransferFunction {
         &self.tf
@@ -311,7 +331,7 @@ impl Renderer {
         scene.image.width = width;
         scene.image.height = height;
         scene.validate()?;
-        self.camera = place_camera(&scene, &self.volume)?;
+        self.camera = place_camera(&scene, self.camera_volume())?;
         self.scene = scene;
         Ok(())
     }
@@ -450,6 +470,10 @@ impl Renderer {
     /// for views whose rays may start inside the volume (the eye in it, or an orthographic
     /// image plane through it), which PARC leaves whole.
     pub fn depth_bounds(&self) -> Option<DepthBounds> {
+        // A portion's rays enter the whole volume's box, not the one PARC's boxes are in.
+        if self.portion.is_some() {
+            return None;
+        }
         let boxes = self.parc.as_ref()?;
         let grid = self.volume.grid();
         let (lo, hi) = grid.bounds();
@@ -717,6 +741,7 @@ mod channels;
 mod kernel;
 mod lod;
 mod memory;
+mod portion;
 mod rays;
 mod restyle_labels;
 mod tables;

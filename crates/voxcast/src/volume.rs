@@ -474,6 +474,53 @@ impl Volume {
         })
     }
 
+    /// This volume with the value range `range` in place of its own, which `range` must
+    /// contain: a part of a larger volume classifies over the whole's range
+    /// ([`crate::portion`]).
+    pub fn with_range(mut self, range: ValueRange) -> Result<Volume> {
+        if !(range.min <= self.range.min && self.range.max <= range.max) {
+            return Err(Error::invalid(
+                "volume",
+                format!(
+                    "range {}..{} does not contain the voxels' {}..{}",
+                    range.min, range.max, self.range.min, self.range.max
+                ),
+            ));
+        }
+        self.range = range;
+        Ok(self)
+    }
+
+    /// A copy of the grid points `[lo, hi)` per axis, placed where they sit in this volume
+    /// (its origin moved to point `lo`), with its own value range.
+    pub fn region(&self, lo: [usize; 3], hi: [usize; 3]) -> Result<Volume> {
+        let dims = self.grid.dims;
+        if (0..3).any(|a| !(lo[a] < hi[a] && hi[a] <= dims[a])) {
+            return Err(Error::invalid(
+                "volume",
+                format!("region {lo:?}..{hi:?} is not inside the {dims:?} grid"),
+            ));
+        }
+        let size = [0, 1, 2].map(|a| hi[a] - lo[a]);
+        let mut grid = self.grid.clone();
+        grid.dims = size;
+        for a in 0..3 {
+            for (o, d) in grid.origin.iter_mut().zip(self.grid.direction[a]) {
+                *o += d * lo[a] as f64 * self.grid.spacing[a];
+            }
+        }
+        with_voxels!(&self.data, |v| {
+            let mut out = Vec::with_capacity(size[0] * size[1] * size[2]);
+            for k in lo[2]..hi[2] {
+                for j in lo[1]..hi[1] {
+                    let row = self.grid.index(lo[0], j, k);
+                    out.extend_from_slice(&v[row..row + size[0]]);
+                }
+            }
+            Volume::from_vec(grid, out)
+        })
+    }
+
     /// Builds a volume from a vector of voxels, x fastest.
     pub fn from_vec<T: Voxel>(grid: Grid, v: Vec<T>) -> Result<Volume>
     where

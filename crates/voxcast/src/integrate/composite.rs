@@ -180,7 +180,9 @@ impl Integrator<'_> {
                             return ControlFlow::Break(());
                         }
                     }
-                    if range.end > full_end {
+                    // The shortened last segment, when the span reaches it (a span that starts
+                    // past it has an empty range that still ends beyond the full segments).
+                    if range.contains(&lattice.full) {
                         let (t, len) = lattice.sample(lattice.full);
                         let c = self.segment(
                             field,

@@ -72,8 +72,21 @@ impl Integrator<'_> {
         mut hit: impl FnMut(f32) -> ControlFlow<()>,
     ) {
         let iso = self.iso_value;
-        // The entry point itself brackets the first sample.
-        let mut prev = (0.0f32, field.value(input.ray.at(0.0)));
+        // The entry point itself brackets the first sample; in a portion, the sample before
+        // the box does (what the whole ray's bracket there would be).
+        let start = if input.portion_entry > 0.0 {
+            let first = lattice.segments(Interval {
+                t0: input.portion_entry,
+                t1: input.length,
+            });
+            first
+                .start
+                .checked_sub(1)
+                .map_or(0.0, |k| lattice.sample(k).0)
+        } else {
+            0.0
+        };
+        let mut prev = (start, field.value(input.ray.at(start)));
         let _ = intervals.walk(&input.ray, span, |iv| {
             for k in lattice.segments(iv) {
                 let (t, _) = lattice.sample(k);

@@ -17,6 +17,7 @@ mod two_d;
 
 pub use lossy::Lossy;
 pub use packet::LANES;
+pub use projection::Projected;
 
 use glam::{Vec3A, Vec4};
 
@@ -246,6 +247,10 @@ pub struct RayInput {
     /// the distance up to which samples shade with it instead of the gradient (see
     /// [`crate::clip`]).
     pub cut_face: Option<(Vec3A, f32)>,
+    /// Where a portion's box begins along the ray (0 for the whole volume, see
+    /// [`crate::portion`]): an isosurface's first bracket then starts at the lattice sample
+    /// before it, as it would have in the whole ray, so no crossing between the boxes is lost.
+    pub portion_entry: f32,
 }
 
 /// Reusable per-thread storage, so no ray allocates.

@@ -113,7 +113,7 @@ impl Integrator<'_> {
             let lattice = Lattice::new(input.length, step, input.offset);
             let range = lattice.segments(input.span);
             (first[i], end[i]) = (range.start as f32, range.end.min(lattice.full) as f32);
-            shortened[i] = range.end > lattice.full;
+            shortened[i] = range.contains(&lattice.full);
             let b = input.ray.at(lattice.offset * step);
             let d = input.ray.direction * step;
             for a in 0..3 {

@@ -13,6 +13,28 @@ use crate::interval::{Interval, IntervalIterator};
 use crate::sample::Field;
 use crate::scene::Mode;
 
+/// A projection ray's values before they are shown: the extremes and the length-weighted sum
+/// of its finite samples (a portion's partial pixel, see [`crate::portion`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Projected {
+    /// Largest finite sample (−∞ without one).
+    pub max: f32,
+    /// Smallest finite sample (+∞ without one).
+    pub min: f32,
+    /// Σ value × segment length (average mode only).
+    pub sum: f64,
+    /// Σ segment length over the finite samples (average mode); otherwise 1 when a finite
+    /// sample was seen and 0 when none was.
+    pub length: f64,
+}
+
+impl Projected {
+    /// As a partial pixel: (max, min, sum, length).
+    pub fn to_vec4(self) -> Vec4 {
+        Vec4::new(self.max, self.min, self.sum as f32, self.length as f32)
+    }
+}
+
 impl Integrator<'_> {
     pub(super) fn project<F: Field, I: IntervalIterator>(
         &self,
@@ -24,6 +46,56 @@ impl Integrator<'_> {
         scratch: &mut Scratch,
         samples: &mut u64,
     ) -> Vec4 {
+        let p = self.project_values(field, intervals, input, lattice, span, scratch, samples);
+        if p.length == 0.0 {
+            return Vec4::ZERO;
+        }
+        self.display_lut.lookup(match self.mode {
+            Mode::Mip => p.max,
+            Mode::Minip => p.min,
+            _ => (p.sum / p.length) as f32,
+        })
+    }
+
+    /// How a projection's (max, min, sum, length) partial pixel looks: the transfer
+    /// function's colour × opacity at its value, transparent without a finite sample.
+    pub fn show_projection(&self, p: Vec4) -> Vec4 {
+        if !(p.w > 0.0) {
+            return Vec4::ZERO;
+        }
+        self.display_lut.lookup(match self.mode {
+            Mode::Mip => p.x,
+            Mode::Minip => p.y,
+            _ => p.z / p.w,
+        })
+    }
+
+    /// One projection ray's values, not yet shown (see [`Projected`]).
+    pub fn projection<F: Field, I: IntervalIterator>(
+        &self,
+        field: &F,
+        intervals: &I,
+        input: &RayInput,
+        scratch: &mut Scratch,
+        samples: &mut u64,
+    ) -> Projected {
+        let lattice = Lattice::new(input.length, self.step, input.offset);
+        self.project_values(
+            field, intervals, input, &lattice, input.span, scratch, samples,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn project_values<F: Field, I: IntervalIterator>(
+        &self,
+        field: &F,
+        intervals: &I,
+        input: &RayInput,
+        lattice: &Lattice,
+        span: Interval,
+        scratch: &mut Scratch,
+        samples: &mut u64,
+    ) -> Projected {
         if let (Some(bounds), Mode::Mip | Mode::Minip) = (self.extremes, self.mode) {
             let blocks = &mut scratch.blocks;
             return self.project_skipping(field, bounds, input, lattice, span, blocks, samples);
@@ -48,15 +120,12 @@ impl Integrator<'_> {
             ControlFlow::Continue(())
         });
         *samples += taken;
-        if length == 0.0 {
-            return Vec4::ZERO;
+        Projected {
+            max,
+            min,
+            sum,
+            length,
         }
-        let value = match self.mode {
-            Mode::Mip => max,
-            Mode::Minip => min,
-            _ => (sum / length) as f32,
-        };
-        self.display_lut.lookup(value)
     }
 
     /// MIP / MinIP over the blocks that can still change the pixel: a block is passed over
@@ -76,7 +145,7 @@ impl Integrator<'_> {
         span: Interval,
         blocks: &mut Vec<(Interval, u32)>,
         samples: &mut u64,
-    ) -> Vec4 {
+    ) -> Projected {
         let mip = self.mode == Mode::Mip;
         let margin = 0.25 * self.step;
         // Larger keys first: MIP's thresholds, MinIP's negated.
@@ -145,9 +214,11 @@ impl Integrator<'_> {
             }
         }
         *samples += taken;
-        if !seen {
-            return Vec4::ZERO;
+        Projected {
+            max,
+            min,
+            sum: 0.0,
+            length: if seen { 1.0 } else { 0.0 },
         }
-        self.display_lut.lookup(if mip { max } else { min })
     }
 }

@@ -168,6 +168,7 @@ impl Renderer {
             }),
             labels: None,
             channels: None,
+            portion: None,
         })
     }
 

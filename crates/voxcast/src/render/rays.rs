@@ -26,15 +26,36 @@ pub(crate) struct PixelRays {
     seed: u64,
     /// The scene's clip, when any of it cuts the box.
     clip: Option<Clip>,
+    /// A portion's box, relative to the low corner (world units), when the renderer draws
+    /// only part of the volume; the rays, their entry and their lattice stay the whole's.
+    owned: Option<(DVec3, DVec3)>,
+    /// The whole-grid index of the renderer's first grid point (zero for the whole volume).
+    offset: DVec3,
 }
 
 impl PixelRays {
     /// The rays of `renderer`'s current view.
     pub(crate) fn new(renderer: &Renderer) -> PixelRays {
-        let grid = renderer.volume.grid();
+        let grid = renderer.camera_volume().grid();
         let (lo, hi) = grid.bounds();
         let r = &renderer.scene.render;
+        let spacing = DVec3::from(grid.spacing);
+        // The whole box's own faces exactly (the far one as `hi − lo`), so that a ray leaves
+        // the portion on the whole volume's far face at the very distance it leaves the
+        // whole, and neighbouring portions' shared faces are the same planes.
+        let owned = renderer.portion.as_ref().map(|p| {
+            let [a, b] = p.owned().map(|i| DVec3::from(i.map(|n| n as f64)));
+            let far = DVec3::from(grid.dims.map(|n| (n - 1) as f64));
+            let face = |i: DVec3| DVec3::select(i.cmpeq(far), hi - lo, i * spacing);
+            (face(a), face(b))
+        });
+        let offset = renderer
+            .portion
+            .as_ref()
+            .map_or(DVec3::ZERO, |p| DVec3::from(p.offset().map(|n| n as f64)));
         PixelRays {
+            owned,
+            offset,
             camera: renderer.camera.rays(),
             lo,
             extent: hi - lo,
@@ -80,14 +101,35 @@ impl PixelRays {
                 (span, kept.cut_face)
             }
         };
+        let (span, portion_entry) = match self.owned {
+            None => (span, 0.0),
+            Some((a, b)) => {
+                // Samples at the box's near face are its; at its far face, the next box's
+                // (unless that is the whole volume's far face, which the lattice closes).
+                let (p0, p1) = intersect_box(&relative, a, b)?;
+                let (s0, s1) = ((p0 - t0) as f32, (p1 - t0) as f32);
+                let s1 = if s1 < length { s1.next_down() } else { s1 };
+                let kept = Interval {
+                    t0: span.t0.max(s0),
+                    t1: span.t1.min(s1),
+                };
+                if !(kept.t0 <= kept.t1) {
+                    return None;
+                }
+                (kept, s0)
+            }
+        };
         let input = RayInput {
             ray: IndexRay {
-                origin: (entry * self.inv_spacing).as_vec3a(),
+                // The whole grid's f32 index, then the offset: an exact subtraction, so a portion's
+                // positions round as the whole renderer's do.
+                origin: (entry * self.inv_spacing).as_vec3a() - self.offset.as_vec3a(),
                 direction: (ray.direction * self.inv_spacing).as_vec3a(),
             },
             length,
             span,
             cut_face,
+            portion_entry,
             view: ray.direction.as_vec3a(),
             offset: super::sample_offset(self.jitter, self.seed, x, y),
             random: self.seed ^ ((x as u64) << 32 | y as u64).wrapping_mul(0xd1b5_4a32_d192_ed03),
