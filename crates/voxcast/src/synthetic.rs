@@ -55,25 +55,46 @@ impl Generator {
     /// `dtype`: float32 as is, uint8 as round(255 ρ), uint16 as round(65535 ρ) (as the VTK peer
     /// does, so that both render the same numbers).
     pub fn generate(self, size: [usize; 3], dtype: VoxelType) -> Result<Volume> {
+        self.generate_region(size, dtype, [0; 3], size)
+    }
+
+    /// The grid points `[lo, hi)` of the `size`-point volume [`Generator::generate`] makes,
+    /// placed where they sit in it, with the same values (a portion of it, made without the
+    /// rest: distributed rendering).
+    pub fn generate_region(
+        self,
+        size: [usize; 3],
+        dtype: VoxelType,
+        lo: [usize; 3],
+        hi: [usize; 3],
+    ) -> Result<Volume> {
         if size.iter().any(|&n| n < 2) {
             return Err(Error::invalid(
                 "volume.size",
                 format!("synthetic volumes need at least 2 points per axis, got {size:?}"),
             ));
         }
+        if (0..3).any(|a| !(lo[a] < hi[a] && hi[a] <= size[a])) {
+            return Err(Error::invalid(
+                "volume",
+                format!("region {lo:?}..{hi:?} is not inside the {size:?} grid"),
+            ));
+        }
         let spacing = [0, 1, 2].map(|a| 2.0 / (size[a] - 1) as f64);
-        let grid = Grid::new(size, spacing, [-1.0; 3])?;
-        let coord = |a: usize, i: usize| -1.0 + i as f64 * spacing[a];
+        let region = [0, 1, 2].map(|a| hi[a] - lo[a]);
+        let origin = [0, 1, 2].map(|a| -1.0 + lo[a] as f64 * spacing[a]);
+        let grid = Grid::new(region, spacing, origin)?;
+        let coord = |a: usize, i: usize| -1.0 + (lo[a] + i) as f64 * spacing[a];
         match dtype {
             VoxelType::F32 => Volume::from_vec(
                 grid,
-                parallel_map(size, |i, j, k| {
+                parallel_map(region, |i, j, k| {
                     self.eval(coord(0, i), coord(1, j), coord(2, k)) as f32
                 }),
             ),
             VoxelType::U8 => Volume::from_vec(
                 grid,
-                parallel_map(size, |i, j, k| {
+                parallel_map(region, |i, j, k| {
                     (self.eval(coord(0, i), coord(1, j), coord(2, k)) * 255.0)
                         .round_ties_even()
                         .clamp(0.0, 255.0) as u8
@@ -81,7 +102,7 @@ impl Generator {
             ),
             VoxelType::U16 => Volume::from_vec(
                 grid,
-                parallel_map(size, |i, j, k| {
+                parallel_map(region, |i, j, k| {
                     (self.eval(coord(0, i), coord(1, j), coord(2, k)) * 65535.0)
                         .round_ties_even()
                         .clamp(0.0, 65535.0) as u16
