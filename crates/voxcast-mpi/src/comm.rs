@@ -71,8 +71,9 @@ impl LocalComm {
     pub fn group(size: usize, timeout: Duration) -> Vec<LocalComm> {
         // senders[i][j] and receivers[j][i]: the channel from rank i to rank j.
         let mut senders: Vec<Vec<Sender<Vec<u8>>>> = (0..size).map(|_| Vec::new()).collect();
-        let mut receivers: Vec<Vec<Option<Receiver<Vec<u8>>>>> =
-            (0..size).map(|_| (0..size).map(|_| None).collect()).collect();
+        let mut receivers: Vec<Vec<Option<Receiver<Vec<u8>>>>> = (0..size)
+            .map(|_| (0..size).map(|_| None).collect())
+            .collect();
         for (i, row) in senders.iter_mut().enumerate() {
             for receiving in receivers.iter_mut() {
                 let (s, r) = channel();

@@ -121,7 +121,11 @@ pub struct Decomposition {
 
 impl Decomposition {
     /// Splits a `dims` grid for `factors` (radix-k's rounds, root first) by `weights`.
-    pub fn new(dims: [usize; 3], factors: &[usize], weights: &BrickWeights) -> Result<Decomposition> {
+    pub fn new(
+        dims: [usize; 3],
+        factors: &[usize],
+        weights: &BrickWeights,
+    ) -> Result<Decomposition> {
         let mut d = Decomposition {
             factors: factors.to_vec(),
             nodes: Vec::new(),
@@ -148,15 +152,12 @@ impl Decomposition {
         let extent = [0, 1, 2].map(|a| bounds[1][a] - bounds[0][a]);
         let mut axes = [0, 1, 2];
         axes.sort_by_key(|&a| std::cmp::Reverse(extent[a]));
-        let axis = axes
-            .into_iter()
-            .find(|&a| extent[a] >= k)
-            .ok_or_else(|| {
-                Error::Decomposition(format!(
-                    "the box {:?}..{:?} is too small to split among {k} ranks",
-                    bounds[0], bounds[1]
-                ))
-            })?;
+        let axis = axes.into_iter().find(|&a| extent[a] >= k).ok_or_else(|| {
+            Error::Decomposition(format!(
+                "the box {:?}..{:?} is too small to split among {k} ranks",
+                bounds[0], bounds[1]
+            ))
+        })?;
         let faces = slab_faces(bounds, axis, k, w);
         let mut children = Vec::with_capacity(k);
         for s in 0..k {
@@ -320,7 +321,11 @@ mod tests {
                 }
             }
         }
-        for (schedule, n) in [(Schedule::BinarySwap, 4), (Schedule::RadixK(8), 6), (Schedule::DirectSend, 3)] {
+        for (schedule, n) in [
+            (Schedule::BinarySwap, 4),
+            (Schedule::RadixK(8), 6),
+            (Schedule::DirectSend, 3),
+        ] {
             let factors = schedule.factors(n).unwrap();
             let d = Decomposition::new(dims, &factors, &w).unwrap();
             assert_eq!(d.ranks(), n);
@@ -342,8 +347,14 @@ mod tests {
     fn visibility_puts_the_eye_side_first() {
         let dims = [65, 33, 33];
         let d = Decomposition::new(dims, &[4], &BrickWeights::uniform(dims, [8; 3])).unwrap();
-        assert_eq!(d.visibility(0, 0, DVec3::new(-10.0, 5.0, 5.0)), vec![0, 1, 2, 3]);
-        assert_eq!(d.visibility(0, 0, DVec3::new(100.0, 5.0, 5.0)), vec![3, 2, 1, 0]);
+        assert_eq!(
+            d.visibility(0, 0, DVec3::new(-10.0, 5.0, 5.0)),
+            vec![0, 1, 2, 3]
+        );
+        assert_eq!(
+            d.visibility(0, 0, DVec3::new(100.0, 5.0, 5.0)),
+            vec![3, 2, 1, 0]
+        );
         let inside = d.visibility(0, 0, DVec3::new(d.owned(1)[0][0] as f64 + 1.0, 5.0, 5.0));
         assert_eq!(inside[0], 1);
         assert_eq!(d.digits(3), vec![3]);

@@ -69,7 +69,8 @@ impl Source for Generated {
         self.dtype
     }
     fn read(&self, lo: [usize; 3], hi: [usize; 3]) -> voxcast::Result<Volume> {
-        self.generator.generate_region(self.size, self.dtype, lo, hi)
+        self.generator
+            .generate_region(self.size, self.dtype, lo, hi)
     }
     fn proxy(&self) -> voxcast::Result<Arc<Volume>> {
         let coarse = self.size.map(|n| n.clamp(2, 48));
@@ -187,9 +188,15 @@ pub fn render(
         max: f64::NEG_INFINITY,
     };
     for b in all_gather(comm, &bytes)? {
-        let v = |i: usize| b.get(i..i + 8).and_then(|s| s.try_into().ok()).map(f64::from_le_bytes);
+        let v = |i: usize| {
+            b.get(i..i + 8)
+                .and_then(|s| s.try_into().ok())
+                .map(f64::from_le_bytes)
+        };
         let (Some(min), Some(max)) = (v(0), v(8)) else {
-            return Err(Error::Transport("a value range message is malformed".into()));
+            return Err(Error::Transport(
+                "a value range message is malformed".into(),
+            ));
         };
         whole.min = whole.min.min(min);
         whole.max = whole.max.max(max);
