@@ -7,6 +7,7 @@ mod bricked;
 mod classify;
 mod clip_flags;
 mod convert;
+mod distributed;
 mod generate;
 mod histogram2d;
 mod info;

@@ -31,6 +31,8 @@ pub struct Args {
     pub overrides: Overrides,
     #[command(flatten)]
     pub bricks: crate::bricked::BrickArgs,
+    #[command(flatten)]
+    pub distributed: crate::distributed::DistributedArgs,
 }
 
 /// Runs the command.
@@ -40,6 +42,9 @@ pub fn run(args: Args) -> Result<()> {
         .output
         .clone()
         .unwrap_or_else(|| crate::input::default_output(args.scene.as_deref()));
+    if args.distributed.distributed {
+        return crate::distributed::render(&args, &output);
+    }
     let path = args.scene.as_deref();
     let (scene, mut renderer) =
         match crate::bricked::open(path, &args.bricks, &args.overrides, args.threads)? {
