@@ -262,7 +262,9 @@ fn composite_interval(t0: f32, t1: f32) -> bool {
             }
         }
     }
-    if range.y > full_end {
+    // The shortened last segment, when the span reaches it (a span starting past it has an
+    // empty range that still ends beyond the full segments).
+    if range.x <= lattice.full && range.y > lattice.full {
         let s = lattice_sample(lattice, lattice.full);
         let c = segment(s.x, s.y, at(ray, s.x));
         samples += 1u;
