@@ -194,3 +194,18 @@ fn a_job_that_cannot_start_stops_every_rank_with_one_message() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("binary swap needs a power of two"), "{err}");
 }
+
+#[test]
+fn without_mpi_distributed_says_how_to_build_it() {
+    // The test build of voxcast is the default one, without the `mpi` feature.
+    let out = run(Command::new(env!("CARGO_BIN_EXE_voxcast")).args([
+        "render",
+        "--demo",
+        "--distributed",
+        "-o",
+        "x.png",
+    ]));
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--features mpi"), "{err}");
+}
