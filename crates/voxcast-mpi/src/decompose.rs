@@ -255,9 +255,8 @@ fn slab_faces(bounds: [[usize; 3]; 2], axis: usize, k: usize, w: &BrickWeights) 
     let weight_up_to = |face: usize| -> f64 {
         // Whole bricks below the face's brick, plus the fraction of that brick.
         let fb = face / brick;
-        let mut l = lo_b;
+        let l = lo_b;
         let mut h = hi_b;
-        l[axis] = lo_b[axis];
         h[axis] = fb.max(lo_b[axis]).min(hi_b[axis]);
         let mut total = if h[axis] > l[axis] { w.sum(l, h) } else { 0.0 };
         if fb < hi_b[axis] && fb >= lo_b[axis] {

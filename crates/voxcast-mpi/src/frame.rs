@@ -147,7 +147,8 @@ fn agree<T>(comm: &dyn Comm, result: std::result::Result<T, String>) -> Result<T
             message: String::from_utf8_lossy(message).into_owned(),
         });
     }
-    result.map_err(|message| Error::Transport(message))
+    // Unreachable as an error: this rank's own failure was among those gathered.
+    result.map_err(Error::Transport)
 }
 
 /// Renders `scene` over the ranks of `comm`, each holding only its box of `source`; rank 0

@@ -7,7 +7,7 @@ use std::time::Duration;
 use voxcast::synthetic::Generator;
 use voxcast::{Image, Renderer, Scene, Volume, VoxelType};
 use voxcast_mpi::frame::Generated;
-use voxcast_mpi::{Comm, Error, LocalComm, Schedule, Source, Stats};
+use voxcast_mpi::{Error, LocalComm, Schedule, Source, Stats};
 
 fn scene(json: &str) -> Scene {
     Scene::from_json(json, std::path::Path::new(".")).expect("a valid test scene")
@@ -219,7 +219,9 @@ fn a_lost_rank_is_a_timeout_not_a_hang() {
     let s = ml("composite", "");
     let source = ml_source();
     let mut comms = LocalComm::group(3, Duration::from_millis(1500));
-    let lost = comms.pop().unwrap(); // rank 2 never takes part
+    // Rank 2 never takes part, but stays alive: the others' sends to it succeed, its answers
+    // never come.
+    let lost = comms.pop().unwrap();
     let t = std::time::Instant::now();
     let results: Vec<_> = std::thread::scope(|sc| {
         let handles: Vec<_> = comms
@@ -237,5 +239,5 @@ fn a_lost_rank_is_a_timeout_not_a_hang() {
         let e = r.err().expect("the others give up").to_string();
         assert!(e.contains("within") || e.contains("has gone"), "{e}");
     }
-    assert_eq!(lost.rank(), 2);
+    drop(lost);
 }

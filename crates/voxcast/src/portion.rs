@@ -12,7 +12,6 @@ use std::sync::Arc;
 use glam::Vec4;
 
 use crate::error::{Error, Result};
-use crate::image::Image;
 use crate::sample::Interpolation;
 use crate::scene::{Mode, Scene};
 use crate::volume::{Grid, ValueRange, Volume, VoxelType};
@@ -195,22 +194,6 @@ impl Combine {
         }
     }
 
-    /// `front` combined with `back` (`front` nearer the eye), pixel by pixel, into `back`.
-    pub fn under(self, front: &[Vec4], back: &mut [Vec4]) {
-        match self {
-            Combine::Over => {
-                for (f, b) in front.iter().zip(back) {
-                    *b = *f + (1.0 - f.w) * *b;
-                }
-            }
-            Combine::Projection => {
-                for (f, b) in front.iter().zip(back) {
-                    *b = projection_sum(*f, *b);
-                }
-            }
-        }
-    }
-
     /// `back` combined behind `front`, pixel by pixel, into `front`.
     pub fn over(self, front: &mut [Vec4], back: &[Vec4]) {
         match self {
@@ -246,15 +229,4 @@ pub struct PartialImage {
     pub pixels: Vec<Vec4>,
     /// Samples taken.
     pub samples: u64,
-}
-
-impl PartialImage {
-    /// The finished image's pixels when `combine` is [`Combine::Over`] (nothing to look up).
-    pub fn into_image(self) -> Option<Image> {
-        (self.combine == Combine::Over).then_some(Image {
-            width: self.width,
-            height: self.height,
-            pixels: self.pixels,
-        })
-    }
 }

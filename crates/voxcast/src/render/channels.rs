@@ -311,15 +311,6 @@ struct ChannelTracer<'a, F, I> {
 }
 
 impl<F: Field, I: IntervalIterator> TileTracer for ChannelTracer<'_, F, I> {
-    fn packets<R: Fn(u32, u32) -> Option<RayInput>>(
-        &self,
-        _rect: (u32, u32, u32, u32),
-        _input: &R,
-        _samples: &mut u64,
-    ) -> Option<Vec<Vec4>> {
-        None
-    }
-
     fn ray(&self, input: &RayInput, _scratch: &mut Scratch, samples: &mut u64) -> Vec4 {
         let (channels, fields) = (&self.channels, self.fields);
         self.integrator

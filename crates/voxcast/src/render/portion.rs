@@ -128,15 +128,6 @@ struct ProjectionTracer<'a, F, I> {
 }
 
 impl<F: Field, I: IntervalIterator> TileTracer for ProjectionTracer<'_, F, I> {
-    fn packets<R: Fn(u32, u32) -> Option<RayInput>>(
-        &self,
-        _rect: (u32, u32, u32, u32),
-        _input: &R,
-        _samples: &mut u64,
-    ) -> Option<Vec<Vec4>> {
-        None
-    }
-
     fn ray(&self, input: &RayInput, scratch: &mut Scratch, samples: &mut u64) -> Vec4 {
         self.integrator
             .projection(self.field, self.intervals, input, scratch, samples)

@@ -102,13 +102,29 @@ fn visibility_key(b: &[[usize; 3]; 2], eye: DVec3) -> [u64; 3] {
     })
 }
 
+/// The renderer of the box `owned` of `volume`, holding only its block of grid points.
+fn portion_renderer(s: &Scene, volume: &Volume, owned: [[usize; 3]; 2]) -> Renderer {
+    let grid = volume.grid();
+    let apron = apron(s, grid.spacing);
+    let portion = Portion::new(
+        grid.clone(),
+        volume.data().voxel_type(),
+        volume.range(),
+        owned,
+        apron,
+    )
+    .unwrap();
+    let (lo, hi) = held(owned, grid.dims, apron);
+    let local = Arc::new(volume.region(lo, hi).unwrap());
+    Renderer::new_portion(s, local, portion, 1).unwrap()
+}
+
 /// The whole renderer's image and the portions' combined image of `cuts`.
 fn whole_and_portions(s: &Scene, volume: Volume, cuts: [usize; 3]) -> (Image, Image) {
     let volume = Arc::new(volume);
     let whole = Renderer::new(s, volume.clone(), 1).unwrap();
     let expected = whole.render(None).image;
     let grid = volume.grid().clone();
-    let apron = apron(s, grid.spacing);
     let camera = whole.camera();
     // The eye in grid indices; an orthographic eye far behind the image plane.
     let eye = match camera.projection {
@@ -119,18 +135,10 @@ fn whole_and_portions(s: &Scene, volume: Volume, cuts: [usize; 3]) -> (Image, Im
     let mut parts: Vec<_> = boxes(grid.dims, cuts)
         .into_iter()
         .map(|(owned, _)| {
-            let portion = Portion::new(
-                grid.clone(),
-                volume.data().voxel_type(),
-                volume.range(),
-                owned,
-                apron,
+            (
+                visibility_key(&owned, eye),
+                portion_renderer(s, &volume, owned),
             )
-            .unwrap();
-            let (lo, hi) = held(owned, grid.dims, apron);
-            let local = Arc::new(volume.region(lo, hi).unwrap());
-            let r = Renderer::new_portion(s, local, portion, 1).unwrap();
-            (visibility_key(&owned, eye), r)
         })
         .collect();
     parts.sort_by_key(|(key, _)| *key);
@@ -387,23 +395,10 @@ fn every_sample_is_taken_by_exactly_one_portion() {
     let volume = Arc::new(generated(&s));
     let grid = volume.grid().clone();
     let whole = Renderer::new(&s, volume.clone(), 1).unwrap();
-    let apron = apron(&s, grid.spacing);
     for cuts in SPLITS {
         let renderers: Vec<_> = boxes(grid.dims, cuts)
             .into_iter()
-            .map(|(owned, _)| {
-                let portion = Portion::new(
-                    grid.clone(),
-                    volume.data().voxel_type(),
-                    volume.range(),
-                    owned,
-                    apron,
-                )
-                .unwrap();
-                let (lo, hi) = held(owned, grid.dims, apron);
-                let local = Arc::new(volume.region(lo, hi).unwrap());
-                Renderer::new_portion(&s, local, portion, 1).unwrap()
-            })
+            .map(|(owned, _)| portion_renderer(&s, &volume, owned))
             .collect();
         for y in 0..36 {
             for x in 0..40 {

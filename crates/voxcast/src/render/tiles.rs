@@ -156,13 +156,15 @@ impl Renderer {
 /// How the rays of a frame are integrated: one at a time, or a tile's in packets.
 pub(super) trait TileTracer: Sync {
     /// The pixels of the tile `rect` (row by row) traced in packets, rays from `input`; `None`
-    /// when this tracer takes rays one at a time.
+    /// (the default) when this tracer takes rays one at a time.
     fn packets<R: Fn(u32, u32) -> Option<RayInput>>(
         &self,
-        rect: (u32, u32, u32, u32),
-        input: &R,
-        samples: &mut u64,
-    ) -> Option<Vec<Vec4>>;
+        _rect: (u32, u32, u32, u32),
+        _input: &R,
+        _samples: &mut u64,
+    ) -> Option<Vec<Vec4>> {
+        None
+    }
 
     /// One ray's opacity-weighted colour.
     fn ray(&self, input: &RayInput, scratch: &mut Scratch, samples: &mut u64) -> Vec4;
